@@ -1,0 +1,30 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'swing_arm_ros'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/data', glob('data/*.csv')),
+    ],
+    install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'rosbags>=0.11,<0.12'],
+    zip_safe=True,
+    maintainer='swing_arm_ros developers',
+    maintainer_email='swing-arm-ros@example.org',
+    description='A recorded human swing as a live ROS 2 arm-state stream.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'swing-arm = swing_arm_ros.cli:main',
+        ],
+    },
+)

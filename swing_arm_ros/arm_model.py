@@ -1,0 +1,205 @@
+"""The arm's parameters: link lengths, shoulder height, masses, centres of mass, weights.
+
+Defaults are the paper's (section "Simulation of the Swing Motion" and eq. 7), in SI units:
+
+- link lengths l1 = 0.2804 m (upper arm), l2 = 0.3069 m (lower arm), l3 = 0.5320 + 0.0300
+  = 0.5620 m (wrist to racket centre), from Reeves et al. and the racket's data;
+- the shoulder fixed 1.70 m above the ground;
+- segment masses 2.17 kg (upper arm), 1.27 kg (lower arm), 0.48 + 0.35 = 0.83 kg (hand and
+  racket);
+- neutral posture q1 = 90 deg, q2..q6 = 0 (eq. 7);
+- the three weight sets of eq. 7: segmental mass, accumulated mass and segment length. The
+  paper prints l3's length weight as 56.02; its text gives l3 = 56.20 cm, which we use.
+
+The paper gives no centres of mass, so each segment's centre-of-mass position is a fraction of
+its length from its proximal joint (shoulder, elbow, wrist):
+
+- upper arm 0.436 and forearm 0.430: Winter, "Biomechanics and Motor Control of Human
+  Movement", 4th ed., Table 4.1 (segment COM / segment length from the proximal end);
+- hand-to-racket link 0.329: the hand (0.48 kg, COM about 0.05 m past the wrist: Winter's
+  0.506 of a 0.10 m wrist-to-knuckle length) combined with the racket (0.35 kg, balance point
+  about 0.34 m from the butt, the butt 0.03 m past the wrist, so 0.37 m), i.e.
+  (0.48 * 0.05 + 0.35 * 0.37) / 0.83 = 0.185 m of the 0.562 m link.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import ArmModelError
+
+#: Names of the three weight sets of eq. 7, as they appear in topic fields and files.
+SEGMENTAL_MASS = 'segmental_mass'
+ACCUMULATED_MASS = 'accumulated_mass'
+SEGMENT_LENGTH = 'segment_length'
+
+
+def _default_weight_sets() -> dict[str, tuple[float, ...]]:
+    """Eq. 7's three weight sets (ratios; masses in kg, lengths in cm as the paper prints)."""
+    return {
+        SEGMENTAL_MASS: (2.17, 2.17, 1.27, 1.27, 0.83, 0.83),
+        ACCUMULATED_MASS: (4.27, 4.27, 2.10, 2.10, 0.83, 0.83),
+        SEGMENT_LENGTH: (28.04, 28.04, 30.69, 30.69, 56.20, 56.20),
+    }
+
+
+@dataclass(frozen=True)
+class ArmModel:
+    """Everything the kinematics and the metrics need to know about the arm.
+
+    Lengths and heights in metres, masses in kg, angles in degrees (the paper's neutral
+    posture), gravity in m/s^2. Use :meth:`validated` (or :func:`load_arm_model`) to get an
+    instance whose values were checked.
+    """
+
+    upper_arm_length: float = 0.2804
+    lower_arm_length: float = 0.3069
+    hand_racket_length: float = 0.5620
+    shoulder_height: float = 1.70
+    upper_arm_mass: float = 2.17
+    lower_arm_mass: float = 1.27
+    hand_racket_mass: float = 0.83
+    upper_arm_com_fraction: float = 0.436
+    lower_arm_com_fraction: float = 0.430
+    hand_racket_com_fraction: float = 0.329
+    gravity: float = 9.81
+    neutral_posture_deg: tuple[float, ...] = (90.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    weight_sets: Mapping[str, tuple[float, ...]] = field(default_factory=_default_weight_sets)
+
+    @property
+    def link_lengths(self) -> np.ndarray:
+        """(l1, l2, l3) in metres."""
+        return np.array([self.upper_arm_length, self.lower_arm_length,
+                         self.hand_racket_length])
+
+    @property
+    def segment_masses(self) -> np.ndarray:
+        """Masses of upper arm, lower arm and hand-to-racket link, kg."""
+        return np.array([self.upper_arm_mass, self.lower_arm_mass, self.hand_racket_mass])
+
+    @property
+    def com_fractions(self) -> np.ndarray:
+        """Each segment's centre of mass as a fraction of its length from its proximal joint."""
+        return np.array([self.upper_arm_com_fraction, self.lower_arm_com_fraction,
+                         self.hand_racket_com_fraction])
+
+    @property
+    def neutral_posture_rad(self) -> np.ndarray:
+        """Eq. 7's neutral posture q^N in radians."""
+        return np.deg2rad(np.asarray(self.neutral_posture_deg, dtype=float))
+
+    def weights(self, name: str) -> np.ndarray:
+        """The six weights of the weight set ``name``."""
+        try:
+            return np.asarray(self.weight_sets[name], dtype=float)
+        except KeyError:
+            raise ArmModelError(f'unknown weight set {name!r}; known: '
+                                f'{", ".join(self.weight_sets)}') from None
+
+    def validated(self) -> ArmModel:
+        """Return self after checking every value; raise ArmModelError naming the first bad one."""
+        for name in ('upper_arm_length', 'lower_arm_length', 'hand_racket_length',
+                     'upper_arm_mass', 'lower_arm_mass', 'hand_racket_mass', 'gravity'):
+            _check_number(name, getattr(self, name), positive=True)
+        _check_number('shoulder_height', self.shoulder_height)
+        for name in ('upper_arm_com_fraction', 'lower_arm_com_fraction',
+                     'hand_racket_com_fraction'):
+            value = _check_number(name, getattr(self, name))
+            if not 0.0 <= value <= 1.0:
+                raise ArmModelError(f'{name} must be in [0, 1], got {value}')
+        _check_vector('neutral_posture_deg', self.neutral_posture_deg)
+        if not self.weight_sets:
+            raise ArmModelError('weight_sets must name at least one weight set')
+        for set_name, weights in self.weight_sets.items():
+            if not isinstance(set_name, str) or not set_name.isidentifier():
+                raise ArmModelError(f'weight set name {set_name!r} must be an identifier')
+            values = _check_vector(f'weight_sets.{set_name}', weights)
+            if any(v < 0 for v in values):
+                raise ArmModelError(f'weight_sets.{set_name} must not be negative, got '
+                                    f'{list(values)}')
+        return self
+
+    def replace(self, **changes: Any) -> ArmModel:
+        """A validated copy with some values changed."""
+        values = asdict(self)
+        unknown = set(changes) - set(values)
+        if unknown:
+            raise ArmModelError(f'unknown arm parameter(s): {", ".join(sorted(unknown))}')
+        values.update(changes)
+        return arm_model_from_mapping(values)
+
+    def to_mapping(self) -> dict[str, Any]:
+        """Plain values (lists, not tuples) as a YAML file holds them."""
+        values = asdict(self)
+        values['neutral_posture_deg'] = list(self.neutral_posture_deg)
+        values['weight_sets'] = {k: list(v) for k, v in self.weight_sets.items()}
+        return values
+
+
+def arm_model_from_mapping(values: Mapping[str, Any]) -> ArmModel:
+    """Build and validate an ArmModel from a mapping; unknown keys are an error."""
+    if not isinstance(values, Mapping):
+        raise ArmModelError(f'arm parameters must be a mapping of names to values, got '
+                            f'{type(values).__name__}')
+    known = {f.name for f in fields(ArmModel)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ArmModelError(f'unknown arm parameter(s): {", ".join(map(str, unknown))}; known: '
+                            f'{", ".join(sorted(known))}')
+    kwargs = dict(values)
+    if 'neutral_posture_deg' in kwargs:
+        kwargs['neutral_posture_deg'] = tuple(_check_vector('neutral_posture_deg',
+                                                            kwargs['neutral_posture_deg']))
+    if 'weight_sets' in kwargs:
+        sets = kwargs['weight_sets']
+        if not isinstance(sets, Mapping):
+            raise ArmModelError('weight_sets must map set names to six weights')
+        kwargs['weight_sets'] = {name: tuple(_check_vector(f'weight_sets.{name}', w))
+                                 for name, w in sets.items()}
+    return ArmModel(**kwargs).validated()
+
+
+def load_arm_model(path: Path | str) -> ArmModel:
+    """Read an ArmModel from a YAML file of ``name: value`` pairs (any subset of the fields).
+
+    The file may also be a ROS parameter file: then the values under any node's
+    ``ros__parameters`` key ``arm`` are used.
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding='utf-8'))
+    except OSError as exc:
+        raise ArmModelError(f'{path}: cannot be read: {exc.strerror}') from None
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise ArmModelError(f'{path}: not valid YAML: {str(exc).splitlines()[0]}') from None
+    if data is None:
+        return ArmModel()
+    try:
+        return arm_model_from_mapping(data)
+    except ArmModelError as exc:
+        raise ArmModelError(f'{path}: {exc}') from None
+
+
+def _check_number(name: str, value: Any, *, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ArmModelError(f'{name} must be a number, got {value!r}')
+    if not math.isfinite(value):
+        raise ArmModelError(f'{name} must be finite, got {value}')
+    if positive and value <= 0:
+        raise ArmModelError(f'{name} must be positive, got {value}')
+    return float(value)
+
+
+def _check_vector(name: str, values: Any) -> tuple[float, ...]:
+    if isinstance(values, (str, bytes)) or not hasattr(values, '__len__'):
+        raise ArmModelError(f'{name} must be a list of six numbers, got {values!r}')
+    if len(values) != 6:
+        raise ArmModelError(f'{name} must have six values (q1..q6), got {len(values)}')
+    return tuple(_check_number(f'{name}[{i}]', v) for i, v in enumerate(values))

@@ -1,0 +1,95 @@
+"""The ``swing-arm`` command: offline and live tools around the swing model.
+
+Every error a user's input can cause ends the command with one line on stderr and exit
+status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+from .errors import SwingArmError
+
+#: The swing shipped with the package (the paper's Table 2).
+PACKAGE_DATA = Path(__file__).resolve().parent.parent / 'data'
+
+
+def default_swing_path() -> Path:
+    """data/federer_forehand.csv from the source tree, or the installed share directory."""
+    candidate = PACKAGE_DATA / 'federer_forehand.csv'
+    if candidate.exists():
+        return candidate
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('swing_arm_ros')) / 'data' / candidate.name
+    except Exception:  # noqa: BLE001 - no ament index: report the source-tree path
+        return candidate
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+    if not value > 0 or value == float('inf'):
+        raise argparse.ArgumentTypeError(f'must be a positive number, got {text}')
+    return value
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .arm_model import ArmModel, load_arm_model
+    from .bag_writer import timestamped_bag_path
+    from .simulate import simulate
+    from .summary import format_counts, format_swing
+    from .swing_file import load_swing
+
+    swing = load_swing(args.swing_csv or default_swing_path())
+    arm = load_arm_model(args.arm) if args.arm else ArmModel()
+    bag = args.bag or timestamped_bag_path(prefix='simulated')
+    result = simulate(swing, bag, arm=arm, sample_period=args.sample_period)
+    lines = [f'swing: {swing.source} ({len(swing)} samples, {swing.duration:.4f} s)']
+    lines += format_counts('messages written per topic:', result.counts)
+    lines += format_swing(result.swing, arm)
+    lines.append(f'compute {result.compute_seconds * 1e3:.1f} ms, write '
+                 f'{result.write_seconds * 1e3:.1f} ms')
+    lines.append(f'bag: {result.bag_path}')
+    print('\n'.join(lines))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='swing-arm', description='Turn a recorded swing into a ROS 2 arm-state stream.')
+    sub = parser.add_subparsers(dest='command', required=True)
+
+    sim = sub.add_parser('simulate', help='sample a swing offline and write a rosbag2 bag',
+                         description='Sample the spline of a swing file and write every '
+                         'pipeline topic to a new rosbag2 bag (MCAP, version 9), no DDS.')
+    sim.add_argument('swing_csv', nargs='?', type=Path,
+                     help='swing file (default: the shipped forehand, data/federer_forehand.csv)')
+    sim.add_argument('--bag', type=Path, help='new bag directory (default: bags/simulated_<time>)')
+    sim.add_argument('--sample-period', type=_positive_float, default=0.0035, metavar='S',
+                     help='seconds of swing time between samples (default 0.0035)')
+    sim.add_argument('--arm', type=Path, metavar='ARM_YAML', help='arm parameters (YAML)')
+    sim.set_defaults(func=_cmd_simulate)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except SwingArmError as exc:
+        print(f'swing-arm: error: {exc}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""Cost functions of a swing (eqs. 7-10), vectorized over N samples.
+
+Units are SI, as the ROS topics carry them: joint angles in radians, so stress is in
+(weight unit) x rad; the paper's Figure 9 plots the same sums in degrees (multiply by
+180/pi). Potential energy is in J, its change (eq. 9) in J^2.
+
+Readings of the paper that are ours (see README, "Where the paper disagrees with itself"):
+
+- eq. 8 writes P_i = -m_i g h_i with g the signed vertical component of gravity (-9.81 m/s^2
+  in our z-up frame), so P_i = m_i |g| h_i > 0 and the total retraces the points' heights,
+  as the paper's Figure 10 describes; h_i is the height above the ground of segment i's
+  centre of mass;
+- eq. 9's delta h_i is published two ways, named apart: the step change from the previous
+  sample (``..._step``, what Figure 10 plots) and the change from the swing's first sample
+  (``..._from_start``);
+- eq. 10 lost its dots in print: inconsistency is sum w_i |dq_i/dt| (10a) and nonsmoothness
+  sum w_i (d2q_i/dt2)^2 (10b), from the spline's exact derivatives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .arm_model import ArmModel
+
+
+def joint_stress(positions: np.ndarray, weights: np.ndarray, neutral: np.ndarray) -> np.ndarray:
+    """Each joint's term w_i |q_i - q_i^N| of eq. 7, (N, 6); angles in radians."""
+    return np.abs(np.asarray(positions) - neutral) * weights
+
+
+def stress(positions: np.ndarray, weights: np.ndarray, neutral: np.ndarray) -> np.ndarray:
+    """Eq. 7: f_stress = sum_i w_i |q_i - q_i^N|, (N,)."""
+    return np.abs(np.asarray(positions) - neutral) @ np.asarray(weights, dtype=float)
+
+
+def com_heights(points: np.ndarray, com_fractions: np.ndarray) -> np.ndarray:
+    """Heights (N, 3) of the three segments' centres of mass from the joint points (N, 4, 3).
+
+    Segment i runs straight from point i to point i + 1 (shoulder-elbow, elbow-wrist,
+    wrist-racket centre); its centre of mass is ``com_fractions[i]`` of the way along.
+    """
+    z = points[..., 2]
+    return z[..., :-1] + com_fractions * (z[..., 1:] - z[..., :-1])
+
+
+def potential_energy(heights: np.ndarray, masses: np.ndarray, gravity: float) -> np.ndarray:
+    """Eq. 8: f_potential = sum_i -m_i g h_i with g = -|g| (see module docstring), J, (N,)."""
+    return heights @ (np.asarray(masses) * gravity)
+
+
+def potential_energy_change(heights: np.ndarray, reference_heights: np.ndarray,
+                            masses: np.ndarray, gravity: float) -> np.ndarray:
+    """Eq. 9: sum_i (-m_i g)^2 (h_i - h_i^ref)^2, J^2, (N,); ``reference_heights`` broadcasts."""
+    return (np.asarray(heights) - reference_heights) ** 2 @ (np.asarray(masses) * gravity) ** 2
+
+
+def inconsistency(velocities: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Eq. 10a as we read it: sum_i w_i |dq_i/dt|, (N,), weight x rad/s."""
+    return np.abs(velocities) @ np.asarray(weights, dtype=float)
+
+
+def nonsmoothness(accelerations: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Eq. 10b as we read it: sum_i w_i (d2q_i/dt2)^2, (N,), weight x rad^2/s^4."""
+    return np.asarray(accelerations) ** 2 @ np.asarray(weights, dtype=float)
+
+
+def metric_names(arm: ArmModel) -> tuple[str, ...]:
+    """Names of the metrics :func:`swing_metrics` returns, in their published order."""
+    names = [f'stress_{s}' for s in arm.weight_sets]
+    names += ['potential_energy', 'potential_energy_change_step',
+              'potential_energy_change_from_start']
+    names += [f'inconsistency_{s}' for s in arm.weight_sets]
+    names += [f'nonsmoothness_{s}' for s in arm.weight_sets]
+    return tuple(names)
+
+
+@dataclass(frozen=True)
+class SwingMetrics:
+    """Every metric of N samples: ``values`` (N, M) in the order of ``names``."""
+
+    names: tuple[str, ...]
+    values: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.values[:, self.names.index(name)]
+
+
+def swing_metrics(arm: ArmModel, *, positions: np.ndarray, velocities: np.ndarray,
+                  accelerations: np.ndarray, points: np.ndarray,
+                  previous_heights: np.ndarray | None = None,
+                  start_heights: np.ndarray | None = None) -> SwingMetrics:
+    """All metrics (eqs. 7-10) of N consecutive samples.
+
+    ``points`` are the joint points (N, 4, 3). The step change of eq. 9 compares each sample
+    with the one before; the first sample is compared with ``previous_heights`` (the sample
+    before this batch, for a live stream) or with itself (change 0). The change from start
+    compares with ``start_heights``, by default this batch's first sample.
+    """
+    positions, velocities, accelerations = (np.atleast_2d(np.asarray(a, dtype=float))
+                                            for a in (positions, velocities, accelerations))
+    heights = com_heights(np.asarray(points).reshape(-1, 4, 3), arm.com_fractions)
+    first = heights[:1] if previous_heights is None else np.atleast_2d(previous_heights)
+    previous = np.concatenate([first, heights[:-1]])
+    start = heights[:1] if start_heights is None else np.atleast_2d(start_heights)
+    masses, g, neutral = arm.segment_masses, arm.gravity, arm.neutral_posture_rad
+    weight_sets = [arm.weights(name) for name in arm.weight_sets]
+    columns = [stress(positions, w, neutral) for w in weight_sets]
+    columns += [potential_energy(heights, masses, g),
+                potential_energy_change(heights, previous, masses, g),
+                potential_energy_change(heights, start, masses, g)]
+    columns += [inconsistency(velocities, w) for w in weight_sets]
+    columns += [nonsmoothness(accelerations, w) for w in weight_sets]
+    return SwingMetrics(names=metric_names(arm), values=np.stack(columns, axis=-1))

@@ -1,0 +1,60 @@
+"""A whole swing computed offline: spline samples, joint points, point motion and metrics.
+
+This is the model's one entry point for N samples at once (``swing-arm simulate``, reports,
+tests); the live nodes call the same functions with N = 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .arm_model import ArmModel
+from .kinematics import POINT_NAMES, ArmKinematics, arm_kinematics
+from .metrics import SwingMetrics, swing_metrics
+from .trajectory import JointSamples, SplineTrajectory
+
+#: The points whose motion /arm/point_motion carries (the shoulder is fixed).
+MOVING_POINTS = POINT_NAMES[1:]
+#: Names of /arm/point_motion's values, in order: speeds (m/s), then accelerations (m/s^2).
+POINT_MOTION_NAMES = tuple(f'{p}_speed' for p in MOVING_POINTS) + tuple(
+    f'{p}_acceleration' for p in MOVING_POINTS)
+
+
+def point_motion(kinematics: ArmKinematics) -> np.ndarray:
+    """Speeds and acceleration magnitudes of elbow, wrist, racket centre (N, 6) (Figure 8)."""
+    return np.concatenate([kinematics.speeds[:, 1:],
+                           kinematics.acceleration_magnitudes[:, 1:]], axis=1)
+
+
+@dataclass(frozen=True)
+class SampledSwing:
+    """Everything the pipeline publishes, for N samples of one swing."""
+
+    joints: JointSamples
+    kinematics: ArmKinematics
+    point_motion: np.ndarray
+    metrics: SwingMetrics
+
+    @property
+    def times(self) -> np.ndarray:
+        return self.joints.times
+
+    def peak_speeds(self) -> dict[str, tuple[float, float]]:
+        """For elbow, wrist and racket centre: (peak speed m/s, swing time s of the peak)."""
+        speeds = self.point_motion[:, :len(MOVING_POINTS)]
+        peaks = np.argmax(speeds, axis=0)
+        return {name: (float(speeds[i, k]), float(self.times[i]))
+                for k, (name, i) in enumerate(zip(MOVING_POINTS, peaks))}
+
+
+def sample_swing(trajectory: SplineTrajectory, arm: ArmModel, times: np.ndarray) -> SampledSwing:
+    """Evaluate the spline, the chain (eqs. 1-4) and the metrics (eqs. 7-10) at ``times``."""
+    joints = trajectory.sample(times)
+    kin = arm_kinematics(joints.positions, arm, velocities=joints.velocities,
+                         accelerations=joints.accelerations)
+    metrics = swing_metrics(arm, positions=joints.positions, velocities=joints.velocities,
+                            accelerations=joints.accelerations, points=kin.positions)
+    return SampledSwing(joints=joints, kinematics=kin, point_motion=point_motion(kin),
+                        metrics=metrics)

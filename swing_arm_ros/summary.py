@@ -1,0 +1,33 @@
+"""The short text summary of a swing that the command-line tools print."""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+from .arm_model import ArmModel
+from .sampled_swing import SampledSwing
+
+
+def format_counts(title: str, counts: Mapping[str, int]) -> list[str]:
+    width = max(len(topic) for topic in counts)
+    return [title] + [f'  {topic:<{width}}  {count:>7d}' for topic, count in counts.items()]
+
+
+def format_swing(swing: SampledSwing, arm: ArmModel) -> list[str]:
+    """Peak speeds and when, stress at start and end per weight set, energy range."""
+    lines = ['peak speed (swing time):']
+    for name, (speed, at) in swing.peak_speeds().items():
+        lines.append(f'  {name:<14} {speed:7.2f} m/s at {at:.4f} s')
+    lines.append('stress (eq. 7), start -> end  [weights x rad; the paper\'s degrees in ()]:')
+    for set_name in arm.weight_sets:
+        values = swing.metrics[f'stress_{set_name}']
+        start, end = float(values[0]), float(values[-1])
+        lines.append(f'  {set_name:<17} {start:9.3f} -> {end:9.3f}   '
+                     f'({math.degrees(start):.2f} -> {math.degrees(end):.2f})')
+    energy = swing.metrics['potential_energy']
+    step = swing.metrics['potential_energy_change_step']
+    lines.append(f'potential energy (eq. 8): {float(energy.min()):.3f} .. '
+                 f'{float(energy.max()):.3f} J; largest step change (eq. 9) '
+                 f'{float(step.max()):.4g} J^2 at {float(swing.times[step.argmax()]):.4f} s')
+    return lines

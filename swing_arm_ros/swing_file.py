@@ -1,0 +1,196 @@
+"""Swing files: joint-angle samples of a recorded swing (the paper's Table 2), validated.
+
+A swing file is UTF-8 CSV. Lines starting with ``#`` are comments. The first other line is
+the header; it names the columns ``time_s`` and ``q1_deg`` .. ``q6_deg`` in any order (the
+loader reorders by name). Every following line is one sample: time in seconds, the six joint
+angles in degrees. A UTF-8 byte-order mark, Windows line endings, spaces around values and
+trailing blank lines are accepted, because spreadsheets write them.
+
+Anything else is a :class:`~swing_arm_ros.errors.SwingFileError` whose one-line message names
+the file, the line and the column.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SwingFileError
+
+#: Column names of a swing file, in the order the model uses them.
+TIME_COLUMN = 'time_s'
+ANGLE_COLUMNS = ('q1_deg', 'q2_deg', 'q3_deg', 'q4_deg', 'q5_deg', 'q6_deg')
+COLUMNS = (TIME_COLUMN, *ANGLE_COLUMNS)
+
+#: Fewest samples a swing needs: a not-a-knot cubic spline is defined from four points.
+MIN_SAMPLES = 4
+#: Largest |angle| accepted, degrees; beyond one full turn a value is a unit or typing error.
+MAX_ABS_ANGLE_DEG = 360.0
+
+_ANGLE_NAME = re.compile(r'^q([1-9][0-9]*)(?:_(.*))?$')
+
+
+@dataclass(frozen=True)
+class SwingData:
+    """A validated swing: ``times`` (N,) in seconds, strictly increasing, and
+    ``angles_deg`` (N, 6), q1..q6 in degrees, as the file gave them."""
+
+    times: np.ndarray
+    angles_deg: np.ndarray
+    source: str = ''
+
+    @property
+    def angles_rad(self) -> np.ndarray:
+        """The joint angles in radians (the units of every ROS message)."""
+        return np.deg2rad(self.angles_deg)
+
+    @property
+    def duration(self) -> float:
+        """Swing time from the first to the last sample, seconds."""
+        return float(self.times[-1] - self.times[0])
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+
+def load_swing(path: Path | str) -> SwingData:
+    """Read and validate a swing file; see the module docstring for the format.
+
+    Raises:
+        SwingFileError: the file is missing, not UTF-8, or any line or value is unusable.
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise SwingFileError(path, 'no such file') from None
+    except IsADirectoryError:
+        raise SwingFileError(path, 'is a directory, not a swing file') from None
+    except OSError as exc:
+        raise SwingFileError(path, f'cannot be read: {exc.strerror}') from None
+    return parse_swing(raw, source=path)
+
+
+def parse_swing(raw: bytes, *, source: Path | str = '<swing>') -> SwingData:
+    """Validate the bytes of a swing file (see :func:`load_swing`)."""
+    try:
+        text = raw.decode('utf-8-sig')
+    except UnicodeDecodeError as exc:
+        line = raw.count(b'\n', 0, exc.start) + 1
+        raise SwingFileError(
+            source, f'is not UTF-8 text (byte 0x{raw[exc.start]:02x}); save it as UTF-8 CSV',
+            line=line) from None
+    rows = _data_rows(text.splitlines(), source)
+    if not rows:
+        raise SwingFileError(source, 'is empty: expected a header line '
+                             f'"{",".join(COLUMNS)}" and at least {MIN_SAMPLES} samples')
+    header_line, header = rows[0]
+    order = _column_order(header, header_line, source)
+    samples = rows[1:]
+    if len(samples) < MIN_SAMPLES:
+        raise SwingFileError(source, f'has {len(samples)} sample(s); a cubic spline needs at '
+                             f'least {MIN_SAMPLES}')
+    values = np.empty((len(samples), len(COLUMNS)))
+    for row_index, (line, cells) in enumerate(samples):
+        if len(cells) != len(COLUMNS):
+            raise SwingFileError(source, f'has {len(cells)} values, expected {len(COLUMNS)} '
+                                 f'({",".join(header)})', line=line)
+        for file_col, target in enumerate(order):
+            cell = cells[file_col]
+            try:
+                value = float(cell)
+            except ValueError:
+                raise SwingFileError(source, f'{cell!r} is not a number', line=line,
+                                     column=COLUMNS[target]) from None
+            if not math.isfinite(value):
+                raise SwingFileError(source, f'{cell!r} is not a finite number', line=line,
+                                     column=COLUMNS[target])
+            values[row_index, target] = value
+    _check_values(values, [line for line, _ in samples], source)
+    return SwingData(times=values[:, 0].copy(), angles_deg=values[:, 1:].copy(),
+                     source=str(source))
+
+
+def write_swing(path: Path | str, swing: SwingData, *, comment: str = '') -> None:
+    """Write a swing file that :func:`load_swing` reads back exactly (17 significant digits)."""
+    lines = [f'# {part}' for part in comment.splitlines()] if comment else []
+    lines.append(','.join(COLUMNS))
+    for t, q in zip(swing.times, swing.angles_deg):
+        lines.append(','.join(repr(float(v)) for v in (t, *q)))
+    Path(path).write_text('\n'.join(lines) + '\n', encoding='utf-8')
+
+
+def _data_rows(lines: list[str], source: Path | str) -> list[tuple[int, list[str]]]:
+    """(line number, stripped cells) of every non-comment, non-blank line."""
+    rows = []
+    for number, text in enumerate(lines, start=1):
+        stripped = text.strip()
+        if not stripped or stripped.startswith('#'):
+            continue
+        try:
+            cells = next(csv.reader([stripped], skipinitialspace=True))
+        except csv.Error as exc:
+            raise SwingFileError(source, f'is not valid CSV: {exc}', line=number) from None
+        rows.append((number, [cell.strip() for cell in cells]))
+    return rows
+
+
+def _column_order(header: list[str], line: int, source: Path | str) -> list[int]:
+    """For each file column, its index in :data:`COLUMNS`; a clear error for a bad header."""
+    names = [cell.lower() for cell in header]
+    try:
+        [float(cell) for cell in names]
+    except ValueError:
+        pass
+    else:
+        raise SwingFileError(source, f'has no header line; the first line must be '
+                             f'"{",".join(COLUMNS)}"', line=line)
+    order = []
+    for name in names:
+        if name in COLUMNS:
+            if COLUMNS.index(name) in order:
+                raise SwingFileError(source, f'column {name} appears twice', line=line,
+                                     column=name)
+            order.append(COLUMNS.index(name))
+            continue
+        match = _ANGLE_NAME.match(name)
+        if name in ('t', 'time', 'time_ms', 'time_us'):
+            hint = f'time must be in seconds, named {TIME_COLUMN}'
+        elif match and match.group(2) in ('rad', 'radian', 'radians'):
+            hint = f'angles must be in degrees, named q{match.group(1)}_deg'
+        elif match and 1 <= int(match.group(1)) <= 6:
+            hint = f'name the column q{match.group(1)}_deg (degrees)'
+        elif match:
+            hint = f'the arm has six joints, q1..q6; q{match.group(1)} is not one of them'
+        else:
+            hint = f'expected the columns {",".join(COLUMNS)}'
+        raise SwingFileError(source, f'unknown column {name!r}: {hint}', line=line,
+                             column=name or '(empty)')
+    missing = [c for i, c in enumerate(COLUMNS) if i not in order]
+    if missing:
+        raise SwingFileError(source, f'missing column(s) {",".join(missing)}; a swing file '
+                             f'has the columns {",".join(COLUMNS)}', line=line)
+    return order
+
+
+def _check_values(values: np.ndarray, lines: list[int], source: Path | str) -> None:
+    """Times strictly increasing and angles within +-MAX_ABS_ANGLE_DEG."""
+    steps = np.diff(values[:, 0])
+    bad = np.flatnonzero(steps <= 0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        kind = 'repeats' if steps[i - 1] == 0 else 'is earlier than'
+        raise SwingFileError(source, f'time {values[i, 0]:g} s {kind} the previous sample\'s '
+                             f'{values[i - 1, 0]:g} s; times must be strictly increasing',
+                             line=lines[i], column=TIME_COLUMN)
+    out = np.argwhere(np.abs(values[:, 1:]) > MAX_ABS_ANGLE_DEG)
+    if out.size:
+        row, col = (int(v) for v in out[0])
+        raise SwingFileError(source, f'angle {values[row, col + 1]:g} deg is outside '
+                             f'+-{MAX_ABS_ANGLE_DEG:g} deg', line=lines[row],
+                             column=ANGLE_COLUMNS[col])

@@ -1,0 +1,70 @@
+"""The pipeline's topics: names, message types and QoS, shared by the nodes and the bag writers.
+
+Per sample of the swing (all with the same header stamp, so any two can be joined):
+
+===========================  ===================================  ============================
+topic                        type                                 content
+===========================  ===================================  ============================
+/joint_states                sensor_msgs/msg/JointState           q1..q6 (rad), dq/dt (rad/s)
+/swing/joint_trajectory      trajectory_msgs/msg/JointTrajectory  one point: q, dq/dt, d2q/dt2,
+                                                                  time_from_start = swing time
+/arm/poses                   geometry_msgs/msg/PoseArray          shoulder, elbow, wrist, racket
+                                                                  centre in frame ``world``
+/arm/point_motion            sensor_msgs/msg/JointState           named scalars: speeds (m/s)
+                                                                  and accelerations (m/s^2)
+/swing/metrics               sensor_msgs/msg/JointState           named scalars: eqs. 7-10
+===========================  ===================================  ============================
+
+"Named scalars" put one value per name in ``position`` (``velocity`` and ``effort`` empty):
+PlotJuggler shows them as ``/swing/metrics/<name>/position`` and ``ros2 topic echo`` prints
+names beside values, so every metric of a sample is one message yet plots by name.
+
+Latched (transient local, a late subscriber still gets them):
+/swing/knots (trajectory_msgs/msg/JointTrajectory: the swing file's samples as points) and
+/swing/end (std_msgs/msg/UInt32: the number of samples published, sent once when a
+non-looping swing ends).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+JOINT_STATES = '/joint_states'
+JOINT_TRAJECTORY = '/swing/joint_trajectory'
+KNOTS = '/swing/knots'
+END = '/swing/end'
+POSES = '/arm/poses'
+POINT_MOTION = '/arm/point_motion'
+METRICS = '/swing/metrics'
+
+#: Frame of every pose: REP 103 world, z up, metres.
+WORLD_FRAME = 'world'
+
+#: Depth of the per-sample topics' keep-last history: a second of 1 kHz bursts without loss.
+SAMPLE_DEPTH = 1000
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """A topic of the pipeline: name, ROS 2 message type, QoS (always reliable, keep last)."""
+
+    name: str
+    msgtype: str
+    depth: int
+    latched: bool = False
+
+
+TOPICS: tuple[TopicSpec, ...] = (
+    TopicSpec(JOINT_STATES, 'sensor_msgs/msg/JointState', SAMPLE_DEPTH),
+    TopicSpec(JOINT_TRAJECTORY, 'trajectory_msgs/msg/JointTrajectory', SAMPLE_DEPTH),
+    TopicSpec(KNOTS, 'trajectory_msgs/msg/JointTrajectory', 1, latched=True),
+    TopicSpec(END, 'std_msgs/msg/UInt32', 1, latched=True),
+    TopicSpec(POSES, 'geometry_msgs/msg/PoseArray', SAMPLE_DEPTH),
+    TopicSpec(POINT_MOTION, 'sensor_msgs/msg/JointState', SAMPLE_DEPTH),
+    TopicSpec(METRICS, 'sensor_msgs/msg/JointState', SAMPLE_DEPTH),
+)
+
+TOPIC_BY_NAME = {spec.name: spec for spec in TOPICS}
+
+#: Topics that carry one message per sample of the swing.
+SAMPLE_TOPICS = tuple(spec.name for spec in TOPICS if not spec.latched)

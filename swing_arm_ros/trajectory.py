@@ -1,0 +1,106 @@
+"""Smooth joint trajectories through a swing's samples ("Conversion of Discrete Data").
+
+:class:`SplineTrajectory` is the paper's interpolation: one cubic spline per joint with
+not-a-knot end conditions (MATLAB ``spline``), which passes through every sample and has
+exact first and second derivatives. :func:`fit_polynomial` is the least-squares polynomial
+of Figure 4, which misses nodes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .swing_file import SwingData
+
+
+@dataclass(frozen=True)
+class JointSamples:
+    """Joint angles, velocities and accelerations at ``times`` (N,): each (N, 6), radians,
+    rad/s and rad/s^2 of swing time."""
+
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+
+class SplineTrajectory:
+    """q1..q6 as not-a-knot cubic splines of time (MATLAB ``spline`` semantics)."""
+
+    def __init__(self, times: np.ndarray, angles_rad: np.ndarray) -> None:
+        self.knot_times = np.asarray(times, dtype=float)
+        self.knot_angles = np.asarray(angles_rad, dtype=float)
+        self._spline = CubicSpline(self.knot_times, self.knot_angles, axis=0,
+                                   bc_type='not-a-knot')
+        self._velocity = self._spline.derivative(1)
+        self._acceleration = self._spline.derivative(2)
+
+    @classmethod
+    def from_swing(cls, swing: SwingData) -> SplineTrajectory:
+        """The spline through a swing file's samples (degrees converted to radians)."""
+        return cls(swing.times, swing.angles_rad)
+
+    @property
+    def start(self) -> float:
+        return float(self.knot_times[0])
+
+    @property
+    def end(self) -> float:
+        return float(self.knot_times[-1])
+
+    def positions(self, times: np.ndarray | float) -> np.ndarray:
+        """Joint angles (..., 6) in radians."""
+        return self._spline(times)
+
+    def velocities(self, times: np.ndarray | float) -> np.ndarray:
+        """Joint velocities (..., 6) in rad/s."""
+        return self._velocity(times)
+
+    def accelerations(self, times: np.ndarray | float) -> np.ndarray:
+        """Joint accelerations (..., 6) in rad/s^2."""
+        return self._acceleration(times)
+
+    def sample(self, times: np.ndarray) -> JointSamples:
+        """Positions, velocities and accelerations at every time of ``times`` (N,)."""
+        times = np.asarray(times, dtype=float)
+        return JointSamples(times=times, positions=self.positions(times),
+                            velocities=self.velocities(times),
+                            accelerations=self.accelerations(times))
+
+
+def sample_times(start: float, end: float, period: float) -> np.ndarray:
+    """Times start, start + period, ... up to and including ``end`` when it falls on the grid.
+
+    Computed as ``start + k * period`` (no accumulated rounding), so the paper's 0.35 s at
+    0.0035 s gives 101 marks, 0 .. 0.35 s.
+    """
+    if not period > 0:
+        raise ValueError(f'sample period must be positive, got {period}')
+    count = int(np.floor((end - start) / period + 1e-9)) + 1
+    return start + np.arange(count) * period
+
+
+@dataclass(frozen=True)
+class PolynomialFit:
+    """A least-squares polynomial of one joint angle against time (Figure 4)."""
+
+    coefficients: np.ndarray  # numpy.polynomial.Polynomial coefficients, lowest degree first
+    domain: tuple[float, float]
+
+    def __call__(self, times: np.ndarray | float) -> np.ndarray:
+        return np.polynomial.Polynomial(self.coefficients, domain=self.domain)(times)
+
+
+def fit_polynomial(times: np.ndarray, values: np.ndarray, degree: int) -> PolynomialFit:
+    """Least-squares polynomial of ``degree`` through (times, values) (Figure 4: degree 10).
+
+    Fitted on the time interval mapped to [-1, 1] so that degree 10 is well conditioned.
+    """
+    if not 0 <= degree < len(times):
+        raise ValueError(f'degree must be in [0, {len(times) - 1}] for {len(times)} samples')
+    poly = np.polynomial.Polynomial.fit(np.asarray(times, float), np.asarray(values, float),
+                                        degree)
+    return PolynomialFit(coefficients=poly.coef, domain=tuple(poly.domain))

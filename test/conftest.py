@@ -1,0 +1,37 @@
+"""Shared fixtures: the shipped swing, the default arm, and Table 2 typed in by hand."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+FOREHAND_CSV = REPO / 'data' / 'federer_forehand.csv'
+
+#: Oh et al., Table 2, typed from the paper (degrees); rows are the 18 samples.
+TABLE_2_DEG = np.array([
+    [40, -35, 20, -45, -40, -45], [42, -30, 15, -43, -45, -38], [45, -25, 10, -38, -55, -35],
+    [50, -15, 5, -23, -60, -23], [60, 0, 3, -15, -70, -15], [50, 10, 0, -10, -90, -3],
+    [42, 30, 0, -8, -100, 0], [35, 60, 0, -3, -120, 0], [25, 70, 5, 0, -95, 10],
+    [23, 80, 15, 10, -60, 25], [22, 90, 22, 20, -10, 30], [21, 105, 32, 30, 0, 20],
+    [20, 120, 50, 45, 0, 20], [18, 145, 90, 80, 0, 20], [15, 160, 92, 85, 0, 20],
+    [13, 165, 94, 95, 5, 20], [7, 180, 97, 100, 10, 20], [6, 180, 100, 105, 15, 20],
+], dtype=float)
+#: Table 2's time column as printed (4 decimals).
+TABLE_2_TIMES_PRINTED = np.array([
+    0.0000, 0.0206, 0.0412, 0.0618, 0.0824, 0.1029, 0.1235, 0.1441, 0.1647, 0.1853, 0.2059,
+    0.2265, 0.2471, 0.2676, 0.2882, 0.3088, 0.3294, 0.3500])
+
+
+@pytest.fixture(scope='session')
+def forehand():
+    from swing_arm_ros.swing_file import load_swing
+    return load_swing(FOREHAND_CSV)
+
+
+@pytest.fixture(scope='session')
+def arm():
+    from swing_arm_ros.arm_model import ArmModel
+    return ArmModel()

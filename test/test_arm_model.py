@@ -1,0 +1,59 @@
+"""ArmModel: paper defaults, YAML loading and validation."""
+
+from __future__ import annotations
+
+import pytest
+
+from swing_arm_ros.arm_model import ArmModel, arm_model_from_mapping, load_arm_model
+from swing_arm_ros.errors import ArmModelError
+
+
+def test_defaults_are_the_papers(arm):
+    assert tuple(arm.link_lengths) == (0.2804, 0.3069, 0.5620)
+    assert arm.shoulder_height == 1.70
+    assert tuple(arm.segment_masses) == (2.17, 1.27, 0.83)
+    assert arm.weight_sets['segment_length'][4] == 56.20  # not the misprinted 56.02
+    assert arm.neutral_posture_deg == (90.0, 0, 0, 0, 0, 0)
+
+
+def test_yaml_round_trip(tmp_path):
+    import yaml
+    path = tmp_path / 'arm.yaml'
+    path.write_text(yaml.safe_dump({'upper_arm_length': 0.3, 'weight_sets': {'ones': [1] * 6}}))
+    arm = load_arm_model(path)
+    assert arm.upper_arm_length == 0.3 and list(arm.weight_sets) == ['ones']
+    path.write_text(yaml.safe_dump(arm.to_mapping()))
+    assert load_arm_model(path) == arm
+
+
+@pytest.mark.parametrize('values, message', [
+    ({'upper_arm_length': -0.2}, 'upper_arm_length must be positive'),
+    ({'hand_racket_mass': 0}, 'hand_racket_mass must be positive'),
+    ({'lower_arm_com_fraction': 1.5}, 'lower_arm_com_fraction must be in [0, 1]'),
+    ({'shoulder_height': 'tall'}, "shoulder_height must be a number, got 'tall'"),
+    ({'shoulder_height': float('nan')}, 'shoulder_height must be finite'),
+    ({'neutral_posture_deg': [90, 0]}, 'must have six values'),
+    ({'weight_sets': {'x': [1, 1, 1, 1, 1, -1]}}, 'must not be negative'),
+    ({'elbow_length': 0.3}, 'unknown arm parameter(s): elbow_length'),
+    ({'upper_arm_length': True}, 'must be a number'),
+])
+def test_invalid_values_are_rejected_with_the_name(values, message):
+    with pytest.raises(ArmModelError) as info:
+        arm_model_from_mapping(values)
+    assert message in str(info.value)
+
+
+def test_bad_yaml_file_names_the_file(tmp_path):
+    path = tmp_path / 'arm.yaml'
+    path.write_text('upper_arm_length: [1,\n')
+    with pytest.raises(ArmModelError, match='arm.yaml: not valid YAML'):
+        load_arm_model(path)
+    path.write_text('- 1\n- 2\n')
+    with pytest.raises(ArmModelError, match='must be a mapping'):
+        load_arm_model(path)
+
+
+def test_replace_validates():
+    assert ArmModel().replace(upper_arm_length=0.25).upper_arm_length == 0.25
+    with pytest.raises(ArmModelError):
+        ArmModel().replace(upper_arm_length=-1.0)

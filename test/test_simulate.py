@@ -1,0 +1,131 @@
+"""`swing-arm simulate`: a bag rosbags reads back, holding the model's numbers."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.rosbag2 import Reader
+
+from conftest import FOREHAND_CSV
+from swing_arm_ros import messages, topics
+from swing_arm_ros.metrics import metric_names
+from swing_arm_ros.sampled_swing import POINT_MOTION_NAMES
+from swing_arm_ros.simulate import simulate
+from swing_arm_ros.kinematics import JOINT_NAMES
+
+
+def read_bag(path):
+    """{topic: [(log time, decoded message)]} of a bag, and its connections by topic."""
+    out, connections = {}, {}
+    with Reader(path) as reader:
+        for conn in reader.connections:
+            connections[conn.topic] = conn
+        for conn, timestamp, raw in reader.messages():
+            out.setdefault(conn.topic, []).append(
+                (timestamp, messages.decode(conn.topic, raw, conn.msgtype)))
+    return out, connections
+
+
+@pytest.fixture(scope='module')
+def simulated(tmp_path_factory, forehand, arm):
+    path = tmp_path_factory.mktemp('sim') / 'bag'
+    result = simulate(forehand, path, arm=arm, start_ns=1_700_000_000_000_000_000)
+    return result, *read_bag(path)
+
+
+def test_every_topic_with_its_type_qos_and_count(simulated):
+    result, msgs, connections = simulated
+    assert set(connections) == {spec.name for spec in topics.TOPICS}
+    for spec in topics.TOPICS:
+        conn = connections[spec.name]
+        assert conn.msgtype == spec.msgtype
+        (qos,) = conn.ext.offered_qos_profiles
+        assert qos.reliability.name == 'RELIABLE'
+        assert qos.durability.name == ('TRANSIENT_LOCAL' if spec.latched else 'VOLATILE')
+        expected = 1 if spec.latched else 101
+        assert len(msgs[spec.name]) == expected == result.counts[spec.name]
+    meta = yaml.safe_load((result.bag_path / 'metadata.yaml').read_text())
+    info = meta['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    assert all(t['topic_metadata']['type_description_hash'].startswith('RIHS01_')
+               for t in info['topics_with_message_count'])
+
+
+def test_decoded_poses_equal_the_model(simulated):
+    result, msgs, _ = simulated
+    kin = result.swing.kinematics
+    poses = msgs[topics.POSES]
+    got = np.array([messages.pose_positions(m) for _, m in poses])
+    np.testing.assert_array_equal(got, kin.positions)
+    np.testing.assert_array_equal(np.array([messages.pose_quaternions(m) for _, m in poses]),
+                                  kin.quaternions())
+    assert {m.header.frame_id for _, m in poses} == {'world'}
+
+
+def test_joint_states_metrics_and_motion_equal_the_model(simulated, arm):
+    result, msgs, _ = simulated
+    swing = result.swing
+    states = [m for _, m in msgs[topics.JOINT_STATES]]
+    assert all(list(m.name) == list(JOINT_NAMES) for m in states)
+    np.testing.assert_array_equal(np.array([m.position for m in states]), swing.joints.positions)
+    np.testing.assert_array_equal(np.array([m.velocity for m in states]), swing.joints.velocities)
+    points = [m.points[0] for _, m in msgs[topics.JOINT_TRAJECTORY]]
+    np.testing.assert_array_equal(np.array([p.accelerations for p in points]),
+                                  swing.joints.accelerations)
+    tfs = np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in points])
+    np.testing.assert_allclose(tfs, swing.times, atol=1e-9)
+    metric_msgs = [m for _, m in msgs[topics.METRICS]]
+    assert list(metric_msgs[0].name) == list(metric_names(arm))
+    np.testing.assert_array_equal(np.array([m.position for m in metric_msgs]),
+                                  swing.metrics.values)
+    motion = [m for _, m in msgs[topics.POINT_MOTION]]
+    assert list(motion[0].name) == list(POINT_MOTION_NAMES)
+    np.testing.assert_array_equal(np.array([m.position for m in motion]), swing.point_motion)
+
+
+def test_stamps_are_spaced_by_swing_time(simulated):
+    _, msgs, _ = simulated
+    for topic in topics.SAMPLE_TOPICS:
+        stamps = np.array([messages.stamp_ns(m) for _, m in msgs[topic]])
+        log_times = np.array([t for t, _ in msgs[topic]])
+        np.testing.assert_array_equal(stamps, log_times)
+        np.testing.assert_allclose(np.diff(stamps), 3_500_000, atol=1)
+    (_, end), = msgs[topics.END]
+    assert end.data == 101
+    (_, knots), = msgs[topics.KNOTS]
+    assert len(knots.points) == 18
+    np.testing.assert_allclose(np.rad2deg(knots.points[0].positions),
+                               [40, -35, 20, -45, -40, -45], atol=1e-12)
+
+
+def test_cli_writes_a_bag_refuses_to_overwrite_and_prints_a_summary(tmp_path):
+    bag = tmp_path / 'cli_bag'
+    cmd = [sys.executable, '-m', 'swing_arm_ros.cli', 'simulate', str(FOREHAND_CSV),
+           '--bag', str(bag), '--sample-period', '0.001']
+    run = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert run.returncode == 0, run.stderr
+    assert '/arm/poses' in run.stdout and '351' in run.stdout
+    assert 'racket_centre' in run.stdout and '337.55' in run.stdout
+    with Reader(bag) as reader:
+        assert reader.message_count == 5 * 351 + 2
+    again = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert again.returncode == 2
+    assert again.stderr.strip() == (f'swing-arm: error: {bag} exists already; not overwriting '
+                                    'it (choose a new --bag path)')
+    bad_period = subprocess.run(cmd[:-1] + ['-1'], capture_output=True, text=True, check=False)
+    assert bad_period.returncode == 2 and 'must be a positive number' in bad_period.stderr
+
+
+def test_cli_rejects_a_bad_arm_file(tmp_path):
+    arm = tmp_path / 'arm.yaml'
+    arm.write_text('upper_arm_length: -1\n')
+    run = subprocess.run([sys.executable, '-m', 'swing_arm_ros.cli', 'simulate', '--arm',
+                          str(arm), '--bag', str(tmp_path / 'b')], capture_output=True,
+                         text=True, check=False)
+    assert run.returncode == 2
+    assert run.stderr.strip() == (f'swing-arm: error: {arm}: upper_arm_length must be '
+                                  'positive, got -1')
