@@ -15,7 +15,7 @@ $(STAMP): requirements.txt setup.py
 	touch $@
 
 demo: $(STAMP)
-	ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} $(BIN)/swing-arm simulate
+	ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} $(BIN)/swing-arm pipeline
 
 test: $(STAMP)
 	test/isolated.sh $(BIN)/python -m pytest -q $(PYTEST_ARGS)

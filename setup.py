@@ -25,6 +25,10 @@ setup(
     entry_points={
         'console_scripts': [
             'swing-arm = swing_arm_ros.cli:main',
+            'trajectory_node = swing_arm_ros.nodes.trajectory_node:main',
+            'kinematics_node = swing_arm_ros.nodes.kinematics_node:main',
+            'metrics_node = swing_arm_ros.nodes.metrics_node:main',
+            'swing_arm_nodes = swing_arm_ros.nodes.all_nodes:main',
         ],
     },
 )

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 from typing import Sequence
 
@@ -53,12 +52,42 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     result = simulate(swing, bag, arm=arm, sample_period=args.sample_period)
     lines = [f'swing: {swing.source} ({len(swing)} samples, {swing.duration:.4f} s)']
     lines += format_counts('messages written per topic:', result.counts)
-    lines += format_swing(result.swing, arm)
+    swing_out = result.swing
+    lines += format_swing(swing_out.times, swing_out.point_motion, swing_out.metrics)
     lines.append(f'compute {result.compute_seconds * 1e3:.1f} ms, write '
                  f'{result.write_seconds * 1e3:.1f} ms')
     lines.append(f'bag: {result.bag_path}')
     print('\n'.join(lines))
     return 0
+
+
+def _cmd_pipeline(args: argparse.Namespace) -> int:
+    from .bag_writer import timestamped_bag_path
+    from .pipeline import run_pipeline
+    from .summary import format_counts, format_swing
+
+    swing_csv = args.swing_csv or default_swing_path()
+    bag = args.bag or timestamped_bag_path()
+    print(f'running {swing_csv} through trajectory_node -> kinematics_node -> metrics_node '
+          f'(separate processes) at {args.playback_speed}x ...', flush=True)
+    result = run_pipeline(swing_csv, bag, sample_period=args.sample_period,
+                          playback_speed=args.playback_speed, executor=args.executor)
+    topics = sorted(set(result.published) | set(result.recorded))
+    width = max(len(t) for t in topics) if topics else 5
+    lines = [f'  {"topic":<{width}}  published  recorded']
+    lines += [f'  {t:<{width}}  {result.published.get(t, 0):>9d}  {result.recorded.get(t, 0):>8d}'
+              for t in topics]
+    print('\n'.join(['messages per topic:', *lines]))
+    if result.recording is not None:
+        rec = result.recording
+        print('\n'.join(format_swing(rec.times, rec.point_motion, rec.metrics)))
+    lost = sum(result.published.values()) - sum(result.recorded.get(t, 0)
+                                                for t in result.published)
+    print(f'wall time {result.wall_seconds:.2f} s; lost {lost} message(s)')
+    print(f'bag: {bag}')
+    for problem in result.problems:
+        print(f'swing-arm: error: {problem}', file=sys.stderr)
+    return 0 if result.ok else 1
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -76,6 +105,21 @@ def build_parser() -> argparse.ArgumentParser:
                      help='seconds of swing time between samples (default 0.0035)')
     sim.add_argument('--arm', type=Path, metavar='ARM_YAML', help='arm parameters (YAML)')
     sim.set_defaults(func=_cmd_simulate)
+
+    pipe = sub.add_parser('pipeline', help='run the live ROS 2 pipeline on a swing, recording a bag',
+                          description='Start trajectory_node, kinematics_node and metrics_node '
+                          'as separate processes, run one swing, record every topic to a new '
+                          'bag and check nothing was lost.')
+    pipe.add_argument('swing_csv', nargs='?', type=Path,
+                      help='swing file (default: the shipped forehand)')
+    pipe.add_argument('--bag', type=Path, help='new bag directory (default: bags/swing_<time>)')
+    pipe.add_argument('--sample-period', type=_positive_float, default=0.0035, metavar='S',
+                      help='seconds of swing time between samples (default 0.0035)')
+    pipe.add_argument('--playback-speed', type=_positive_float, default=1.0, metavar='X',
+                      help='swing seconds per wall second (default 1.0; 0.1 is 10x slower)')
+    pipe.add_argument('--executor', choices=('single', 'events'), default='single',
+                      help='rclpy executor of each node (default: SingleThreadedExecutor)')
+    pipe.set_defaults(func=_cmd_pipeline)
     return parser
 
 

@@ -43,10 +43,15 @@ class SampledSwing:
 
     def peak_speeds(self) -> dict[str, tuple[float, float]]:
         """For elbow, wrist and racket centre: (peak speed m/s, swing time s of the peak)."""
-        speeds = self.point_motion[:, :len(MOVING_POINTS)]
-        peaks = np.argmax(speeds, axis=0)
-        return {name: (float(speeds[i, k]), float(self.times[i]))
-                for k, (name, i) in enumerate(zip(MOVING_POINTS, peaks))}
+        return peak_speeds(self.times, self.point_motion)
+
+
+def peak_speeds(times: np.ndarray, motion: np.ndarray) -> dict[str, tuple[float, float]]:
+    """(peak speed m/s, time of the peak) of each moving point, from point-motion rows."""
+    speeds = motion[:, :len(MOVING_POINTS)]
+    peaks = np.argmax(speeds, axis=0)
+    return {name: (float(speeds[i, k]), float(times[i]))
+            for k, (name, i) in enumerate(zip(MOVING_POINTS, peaks))}
 
 
 def sample_swing(trajectory: SplineTrajectory, arm: ArmModel, times: np.ndarray) -> SampledSwing:

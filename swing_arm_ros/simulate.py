@@ -59,7 +59,7 @@ def simulate(swing: SwingData, bag_path: Path, *, arm: ArmModel | None = None,
             trajectory.accelerations(trajectory.knot_times)))
         for i, stamp in enumerate(stamps.tolist()):
             bag.write(topics.JOINT_TRAJECTORY, stamp, messages.joint_trajectory(
-                stamp, times[i], joints.positions[i], joints.velocities[i],
+                stamp, times[i] - times[0], joints.positions[i], joints.velocities[i],
                 joints.accelerations[i]))
             bag.write(topics.JOINT_STATES, stamp, messages.joint_state(
                 stamp, joints.positions[i], joints.velocities[i]))

@@ -1,0 +1,183 @@
+"""metrics_node: the swing's cost functions (eqs. 7-10), and the recorder of every topic.
+
+Joins each joint sample (/swing/joint_trajectory, or /joint_states with ``input:
+joint_states``) with the /arm/poses of the same stamp and publishes /swing/metrics.
+With ``record`` on (the default) it writes every topic of the pipeline to a new rosbag2 bag
+(MCAP, metadata version 9): the bytes its raw subscriptions receive as they are, and its own
+/swing/metrics bytes directly (no second trip through DDS). The bag is closed, complete, on
+SIGINT, SIGTERM, and when the swing has ended (/swing/end) and every sample it announced is
+in, or ``end_timeout`` s passed without a new one.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from rclpy.task import Future
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.node import Node
+
+from .. import messages, topics
+from ..bag_writer import SwingBagWriter, timestamped_bag_path
+from ..errors import SwingArmError
+from ..streaming import InvalidSample, MetricsStep, StampJoin
+from .kinematics_node import INPUTS
+from .ros_adapter import (ArmParameters, DropCounter, create_raw_subscription,
+                          create_topic_publisher, print_stats, run)
+
+#: Topics other nodes publish that the recorder subscribes to.
+RECORDED_INPUTS = (topics.JOINT_STATES, topics.JOINT_TRAJECTORY, topics.KNOTS, topics.END,
+                   topics.POSES, topics.POINT_MOTION)
+
+
+class MetricsNode:
+    """The ROS side of :class:`~swing_arm_ros.streaming.MetricsStep` and of the recorder."""
+
+    def __init__(self, *, node_name: str = 'metrics_node') -> None:
+        self.node = node = Node(node_name)
+        source = node.declare_parameter('input', 'joint_trajectory', ParameterDescriptor(
+            description="'joint_trajectory' (with accelerations) or 'joint_states'",
+            read_only=True)).value
+        record = node.declare_parameter('record', True, ParameterDescriptor(
+            description='record every pipeline topic to a bag', read_only=True)).value
+        bag_directory = node.declare_parameter('bag_directory', '', ParameterDescriptor(
+            description='new bag directory (empty: bags/swing_<date>_<time>)',
+            read_only=True)).value
+        self.exit_at_end = node.declare_parameter('exit_at_end', False, ParameterDescriptor(
+            description='stop the node once the swing ended and the bag is closed',
+            read_only=True)).value
+        self.end_timeout = node.declare_parameter('end_timeout', 5.0, ParameterDescriptor(
+            description='after /swing/end, seconds without a new sample before closing',
+            read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)])).value
+        node.declare_parameter('executor', 'single', ParameterDescriptor(
+            description="'single' (SingleThreadedExecutor) or 'events' (EventsExecutor)",
+            read_only=True))
+        if source not in INPUTS:
+            raise SystemExit(f'{node_name}: input must be one of {", ".join(INPUTS)}, '
+                             f'got {source!r}')
+        self.input_topic, self._to_sample = INPUTS[source]
+        self.step = MetricsStep(ArmParameters(node, on_change=self._arm_changed).arm)
+        self.join = StampJoin()
+        self.drops = DropCounter(node)
+        self.bag: SwingBagWriter | None = None
+        if record:
+            path = Path(bag_directory) if bag_directory else timestamped_bag_path()
+            try:
+                self.bag = SwingBagWriter(path).open()
+            except SwingArmError as exc:
+                raise SystemExit(f'{node_name}: {exc}') from None
+            node.get_logger().info(f'recording to {path}')
+        self.metrics_publisher = create_topic_publisher(node, topics.METRICS)
+        self.published = {topics.METRICS: 0}
+        self.received = {topic: 0 for topic in RECORDED_INPUTS}
+        self.expected_samples: int | None = None
+        self.done = Future() if self.exit_at_end else None
+        self._progress = (-1, 0.0)
+        self._end_timer = None
+        self._subscriptions = [
+            create_raw_subscription(node, topic, self._receiver(topic))
+            for topic in RECORDED_INPUTS]
+
+    def _arm_changed(self, arm) -> None:
+        self.step.arm = arm
+
+    def _now_ns(self) -> int:
+        return self.node.get_clock().now().nanoseconds
+
+    def _receiver(self, topic: str):
+        def receive(data: bytes) -> None:
+            self.received[topic] += 1
+            if self.bag is not None and not self.bag.closed:
+                self.bag.write(topic, self._now_ns(), data)
+            if topic == self.input_topic:
+                self._on_joint_sample(data)
+            elif topic == topics.POSES:
+                self._on_poses(data)
+            elif topic == topics.END:
+                self._on_end(data)
+        return receive
+
+    def _on_joint_sample(self, data: bytes) -> None:
+        try:
+            sample = self._to_sample(messages.decode(self.input_topic, data))
+        except InvalidSample as exc:
+            self.drops.drop(self.input_topic, str(exc))
+            return
+        except Exception:  # noqa: BLE001 - undecodable bytes from a foreign publisher
+            self.drops.drop(self.input_topic, 'cannot be decoded')
+            return
+        self._joined(self.join.add(0, sample.stamp_ns, sample))
+
+    def _on_poses(self, data: bytes) -> None:
+        try:
+            message = messages.decode(topics.POSES, data)
+            points = messages.pose_positions(message)
+            if points.shape != (4, 3):
+                raise InvalidSample(f'{len(message.poses)} poses, expected 4')
+        except InvalidSample as exc:
+            self.drops.drop(topics.POSES, str(exc))
+            return
+        except Exception:  # noqa: BLE001
+            self.drops.drop(topics.POSES, 'cannot be decoded')
+            return
+        self._joined(self.join.add(1, messages.stamp_ns(message), points))
+
+    def _joined(self, pair) -> None:
+        if pair is None:
+            return
+        sample, points = pair
+        data = self.step(sample, points)
+        self.metrics_publisher.publish(data)
+        self.published[topics.METRICS] += 1
+        if self.bag is not None and not self.bag.closed:
+            self.bag.write(topics.METRICS, self._now_ns(), data)
+
+    def _on_end(self, data: bytes) -> None:
+        self.expected_samples = messages.decode(topics.END, data).data
+        self.node.get_logger().info(f'swing ended: {self.expected_samples} samples announced')
+        if self._end_timer is None:
+            self._end_timer = self.node.create_timer(0.05, self._check_end)
+
+    def _samples_in(self) -> int:
+        counts = [self.received[self.input_topic], self.received[topics.POSES],
+                  self.received[topics.POINT_MOTION], self.published[topics.METRICS]]
+        return min(counts)
+
+    def _check_end(self) -> None:
+        samples_in = self._samples_in()
+        now = self._now_ns() * 1e-9
+        if samples_in != self._progress[0]:
+            self._progress = (samples_in, now)
+        complete = samples_in >= self.expected_samples
+        if not complete and now - self._progress[1] < self.end_timeout:
+            return
+        self._end_timer.cancel()
+        if not complete:
+            self.node.get_logger().warning(
+                f'closing after {self.end_timeout} s without new samples: {samples_in} of '
+                f'{self.expected_samples} are in')
+        self.close_bag()
+        if self.done is not None:
+            self.done.set_result(samples_in)
+
+    def close_bag(self) -> None:
+        if self.bag is not None and not self.bag.closed:
+            self.bag.close()
+            self.node.get_logger().info(f'bag closed: {self.bag.path}')
+
+    def finish(self) -> None:
+        self.close_bag()
+        print_stats(self.node.get_name(), published=self.published, received=self.received,
+                    recorded=dict(self.bag.counts) if self.bag else {},
+                    bag=str(self.bag.path) if self.bag else '', dropped=self.drops.counts,
+                    unpaired_dropped=self.join.dropped)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(lambda: [MetricsNode()], args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

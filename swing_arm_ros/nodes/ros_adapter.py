@@ -1,0 +1,189 @@
+"""What every node shares: QoS and message classes from :mod:`..topics`, arm parameters,
+counters, and the Jazzy ``main`` idiom (one executor, clean shutdown, stats on exit)."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+from dataclasses import fields
+from typing import Any, Callable, Iterable, Sequence
+
+import rclpy
+from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..arm_model import ArmModel, load_arm_model
+from ..errors import SwingArmError
+from ..topics import TOPIC_BY_NAME, TopicSpec
+from . import STATS_PREFIX
+
+
+def qos_profile(spec: TopicSpec) -> QoSProfile:
+    """Reliable, keep-last; transient local for latched topics."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=spec.depth,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if spec.latched
+                                  else DurabilityPolicy.VOLATILE))
+
+
+def message_class(msgtype: str) -> type:
+    """The rclpy message class of 'pkg/msg/Name'."""
+    package, _, name = msgtype.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def create_topic_publisher(node: Node, topic: str):
+    spec = TOPIC_BY_NAME[topic]
+    return node.create_publisher(message_class(spec.msgtype), topic, qos_profile(spec))
+
+
+def create_raw_subscription(node: Node, topic: str, callback: Callable[[bytes], None]):
+    """A subscription that hands over the serialized bytes, as the wire carried them."""
+    spec = TOPIC_BY_NAME[topic]
+    return node.create_subscription(message_class(spec.msgtype), topic, callback,
+                                    qos_profile(spec), raw=True)
+
+
+#: ArmModel's scalar fields that nodes expose as parameters (metres, kg, fractions, m/s^2).
+ARM_SCALARS = tuple(f.name for f in fields(ArmModel) if f.type in ('float', float))
+_LENGTHS = {'upper_arm_length', 'lower_arm_length', 'hand_racket_length'}
+_FRACTIONS = {name for name in ARM_SCALARS if name.endswith('_com_fraction')}
+
+
+class ArmParameters:
+    """Declares the arm's parameters on a node and keeps a validated ArmModel in sync.
+
+    ``arm_file`` (a YAML file, see :func:`~swing_arm_ros.arm_model.load_arm_model`) gives the
+    base values, including the weight sets; each scalar of ArmModel is also its own parameter
+    and wins over the file. A change that makes the arm invalid (a negative length, a
+    fraction above 1) is rejected with the reason and the node keeps its old values.
+    """
+
+    def __init__(self, node: Node, names: Iterable[str] = ARM_SCALARS,
+                 on_change: Callable[[ArmModel], None] | None = None) -> None:
+        self._node = node
+        self._names = tuple(names)
+        self._on_change = on_change
+        arm_file = node.declare_parameter(
+            'arm_file', '', ParameterDescriptor(
+                description='YAML file of arm parameters (empty: the paper\'s values)',
+                read_only=True)).value
+        try:
+            base = load_arm_model(arm_file) if arm_file else ArmModel()
+        except SwingArmError as exc:
+            raise SystemExit(f'{node.get_name()}: {exc}') from None
+        for name in self._names:
+            node.declare_parameter(name, float(getattr(base, name)),
+                                   self._descriptor(name))
+        self.arm = self._build(base, {n: node.get_parameter(n).value for n in self._names})
+        self._base = base
+        node.add_on_set_parameters_callback(self._check)
+
+    @staticmethod
+    def _descriptor(name: str) -> ParameterDescriptor:
+        if name in _FRACTIONS:
+            what, low, high = 'centre of mass from the proximal joint, fraction of length', 0., 1.
+        elif name in _LENGTHS:
+            what, low, high = 'link length, m', 1e-6, 100.0
+        elif name.endswith('_mass'):
+            what, low, high = 'segment mass, kg', 1e-9, 1000.0
+        elif name == 'gravity':
+            what, low, high = 'gravitational acceleration, m/s^2', 1e-9, 1000.0
+        else:
+            what, low, high = 'height of the shoulder above the ground, m', -100.0, 100.0
+        return ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE, description=what,
+            floating_point_range=[FloatingPointRange(from_value=low, to_value=high)])
+
+    def _build(self, base: ArmModel, values: dict[str, Any]) -> ArmModel:
+        try:
+            return base.replace(**values)
+        except SwingArmError as exc:
+            raise SystemExit(f'{self._node.get_name()}: invalid arm parameters: {exc}') from None
+
+    def _check(self, parameters: Sequence[Any]) -> SetParametersResult:
+        changes = {p.name: p.value for p in parameters if p.name in self._names}
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            arm = self.arm.replace(**changes)
+        except SwingArmError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.arm = arm
+        if self._on_change is not None:
+            self._on_change(arm)
+        return SetParametersResult(successful=True)
+
+
+class DropCounter:
+    """Counts unusable input per reason and warns, at most once a second per node."""
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self.counts: dict[str, int] = {}
+
+    def drop(self, topic: str, reason: str) -> None:
+        key = f'{topic}: {reason}'
+        self.counts[key] = self.counts.get(key, 0) + 1
+        self._node.get_logger().warning(
+            f'dropped a message on {key} ({self.counts[key]} so far)', throttle_duration_sec=1.0)
+
+
+def print_stats(node_name: str, **stats: Any) -> None:
+    """One JSON line on stdout with what the node published and received."""
+    print(STATS_PREFIX + json.dumps({'node': node_name, **stats}, sort_keys=True), flush=True)
+
+
+def spin_nodes(nodes: Sequence[Node], *, until: Any = None, executor_name: str = 'single') -> None:
+    """Spin ``nodes`` on one executor until shutdown or until the future ``until`` is done."""
+    if executor_name == 'events':
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+    else:
+        executor = SingleThreadedExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    try:
+        if until is None:
+            executor.spin()
+        else:
+            executor.spin_until_future_complete(until)
+    finally:
+        executor.shutdown()
+
+
+def run(make_nodes: Callable[[], Sequence[Any]], args: Sequence[str] | None = None, *,
+        executor_name: str | None = None) -> int:
+    """The body of every node executable: init, build, spin, and always finish the nodes.
+
+    ``make_nodes`` returns objects with ``node`` (an rclpy Node), ``finish()`` (close files,
+    print stats) and optionally ``done`` (a future that ends the spin).
+    """
+    rclpy.init(args=args)
+    parts: list[Any] = []
+    status = 0
+    try:
+        parts = list(make_nodes())
+        done = next((p.done for p in parts if getattr(p, 'done', None) is not None), None)
+        executor = executor_name or parts[0].node.get_parameter_or(
+            'executor', rclpy.Parameter('executor', value='single')).value
+        spin_nodes([p.node for p in parts], until=done, executor_name=executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SystemExit as exc:
+        if isinstance(exc.code, str):
+            print(exc.code, file=sys.stderr)
+            status = 2
+        else:
+            status = exc.code or 0
+    finally:
+        for part in parts:
+            part.finish()
+        for part in parts:
+            part.node.destroy_node()
+        rclpy.try_shutdown()
+    return status

@@ -1,0 +1,160 @@
+"""``swing-arm pipeline``: the three nodes as separate processes, one swing, one bag.
+
+Starts metrics_node (recording, ``exit_at_end``), kinematics_node and trajectory_node (which
+waits until the chain is connected), waits for the swing to end and the bag to close, stops
+the other two with SIGINT, and compares what each node says it published with what the bag
+holds. No rclpy in this process: it only runs and watches the node processes.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .bag_reader import RecordedSwing, read_recorded_swing
+from .bag_writer import check_bag_path
+from .nodes import STATS_PREFIX
+from .swing_file import load_swing
+
+#: How long the nodes get to discover each other before the trajectory node gives up waiting.
+STARTUP_TIMEOUT = 60.0
+#: How long a node gets to stop after SIGINT before it is killed.
+STOP_TIMEOUT = 15.0
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    process: subprocess.Popen
+    log_path: Path
+    stats: dict = field(default_factory=dict)
+
+    def read_stats(self) -> None:
+        for line in self.log_path.with_suffix('.out').read_text(errors='replace').splitlines():
+            if line.startswith(STATS_PREFIX):
+                self.stats = json.loads(line[len(STATS_PREFIX):])
+
+    def log_tail(self, lines: int = 8) -> str:
+        text = self.log_path.read_text(errors='replace').splitlines()
+        return '\n'.join(f'    {line}' for line in text[-lines:])
+
+
+@dataclass(frozen=True)
+class PipelineRun:
+    """What a pipeline run did: per-topic published and recorded counts, the recorded swing."""
+
+    published: dict[str, int]
+    recorded: dict[str, int]
+    exit_codes: dict[str, int]
+    recording: RecordedSwing | None
+    wall_seconds: float
+    problems: list[str]
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def node_environment() -> dict[str, str]:
+    """The environment for node processes: DDS stays on this host unless the user said."""
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def _start(name: str, module: str, params: dict[str, object], log_dir: Path,
+           env: dict[str, str]) -> NodeProcess:
+    args = [sys.executable, '-m', f'swing_arm_ros.nodes.{module}', '--ros-args']
+    for key, value in params.items():
+        text = str(value).lower() if isinstance(value, bool) else str(value)
+        args += ['-p', f'{key}:={text}']
+    log = log_dir / f'{name}.log'
+    with open(log, 'wb') as err, open(log.with_suffix('.out'), 'wb') as out:
+        process = subprocess.Popen(args, stdout=out, stderr=err, env=env,
+                                   start_new_session=True)
+    return NodeProcess(name=name, process=process, log_path=log)
+
+
+def _stop(node: NodeProcess) -> None:
+    if node.process.poll() is None:
+        node.process.send_signal(signal.SIGINT)
+    try:
+        node.process.wait(timeout=STOP_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        node.process.kill()
+        node.process.wait()
+
+
+def run_pipeline(swing_csv: Path, bag: Path, *, sample_period: float = 0.0035,
+                 playback_speed: float = 1.0, executor: str = 'single',
+                 extra_params: dict[str, dict[str, object]] | None = None) -> PipelineRun:
+    """Run one swing through the three node processes into the new bag ``bag``."""
+    swing = load_swing(swing_csv)  # a bad file fails here, before any process starts
+    check_bag_path(bag)
+    started = time.monotonic()
+    env = node_environment()
+    extra = extra_params or {}
+    log_dir = Path(tempfile.mkdtemp(prefix='swing_arm_pipeline_'))
+    swing_seconds = swing.duration / playback_speed
+    common = {'executor': executor}
+    nodes = [
+        _start('metrics_node', 'metrics_node', {**common, 'bag_directory': bag,
+                                                'exit_at_end': True,
+                                                **extra.get('metrics_node', {})}, log_dir, env),
+        _start('kinematics_node', 'kinematics_node', {**common,
+                                                      **extra.get('kinematics_node', {})},
+               log_dir, env),
+        _start('trajectory_node', 'trajectory_node', {
+            **common, 'swing_file': Path(swing_csv).resolve(), 'sample_period': sample_period,
+            'playback_speed': playback_speed, 'wait_for_subscribers': True,
+            'start_delay': 0.5, **extra.get('trajectory_node', {})}, log_dir, env),
+    ]
+    metrics = nodes[0]
+    problems: list[str] = []
+    deadline = time.monotonic() + STARTUP_TIMEOUT + swing_seconds * 1.5 + 10.0
+    try:
+        while metrics.process.poll() is None:
+            died = [n for n in nodes[1:] if n.process.poll() is not None]
+            if died or time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
+    except KeyboardInterrupt:
+        problems.append('interrupted by the user')
+    finally:
+        for node in reversed(nodes):
+            _stop(node)
+    for node in nodes:
+        node.read_stats()
+    exit_codes = {n.name: n.process.returncode for n in nodes}
+    for node in nodes:
+        if node.process.returncode != 0 or not node.stats:
+            problems.append(f'{node.name} exited with status {node.process.returncode}'
+                            f'{"" if node.stats else " without its stats"}; its log '
+                            f'({node.log_path}):\n{node.log_tail()}')
+    if metrics.process.returncode == 0 and time.monotonic() > deadline:
+        problems.append('the swing did not end in time')
+
+    published: dict[str, int] = {}
+    for node in nodes:
+        published.update(node.stats.get('published', {}))
+    recording = None
+    recorded: dict[str, int] = {}
+    if (bag / 'metadata.yaml').exists():
+        recording = read_recorded_swing(bag)
+        recorded = recording.counts
+    else:
+        problems.append(f'no complete bag at {bag}')
+    for topic, count in published.items():
+        if recorded and recorded.get(topic, 0) != count:
+            problems.append(f'{topic}: published {count}, recorded {recorded.get(topic, 0)}')
+    return PipelineRun(published=published, recorded=recorded, exit_codes=exit_codes,
+                       recording=recording, wall_seconds=time.monotonic() - started,
+                       problems=problems)

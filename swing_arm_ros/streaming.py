@@ -1,0 +1,151 @@
+"""The live pipeline's per-sample steps, without rclpy: decoded messages in, CDR bytes out.
+
+The nodes are adapters around these classes: they hand over the decoded input, publish the
+returned bytes and count what was dropped. Each step calls the same vectorized model
+functions as ``swing-arm simulate`` (with N = 1), so a live bag equals a simulated one.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import messages
+from .arm_model import ArmModel
+from .kinematics import JOINT_NAMES, arm_kinematics
+from .metrics import com_heights, metric_names, swing_metrics
+from .sampled_swing import POINT_MOTION_NAMES, point_motion
+
+
+class InvalidSample(ValueError):
+    """An input message that cannot be used; ``str`` says why in a few words."""
+
+
+@dataclass(frozen=True)
+class JointSample:
+    """One sample of q1..q6 (rad) with its derivatives; ``accelerations`` may be NaN."""
+
+    stamp_ns: int
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+
+def _joint_order(names: list[str]) -> np.ndarray | None:
+    """Indices that put a message's joints in q1..q6 order; None if already in order."""
+    if list(names) == list(JOINT_NAMES):
+        return None
+    index = {name: i for i, name in enumerate(names)}
+    if len(index) != len(names):
+        raise InvalidSample('repeated joint names')
+    missing = [name for name in JOINT_NAMES if name not in index]
+    if missing:
+        raise InvalidSample(f'missing joint(s) {", ".join(missing)}')
+    return np.array([index[name] for name in JOINT_NAMES])
+
+
+def _joint_vector(values: Any, count: int, order: np.ndarray | None, what: str) -> np.ndarray:
+    values = np.asarray(values, dtype=float)
+    if values.shape != (count,):
+        raise InvalidSample(f'{what} has {values.size} values for {count} joint names')
+    values = values if order is None else values[order]
+    if not np.all(np.isfinite(values)):
+        raise InvalidSample(f'{what} is not finite')
+    return values
+
+
+def sample_from_trajectory(message: Any) -> JointSample:
+    """A /swing/joint_trajectory message (one point: q, dq/dt, d2q/dt2) as a JointSample."""
+    if len(message.points) != 1:
+        raise InvalidSample(f'expected one trajectory point, got {len(message.points)}')
+    point, names = message.points[0], list(message.joint_names)
+    order = _joint_order(names)
+    return JointSample(stamp_ns=messages.stamp_ns(message),
+                       positions=_joint_vector(point.positions, len(names), order, 'positions'),
+                       velocities=_joint_vector(point.velocities, len(names), order, 'velocities'),
+                       accelerations=_joint_vector(point.accelerations, len(names), order,
+                                                   'accelerations'))
+
+
+def sample_from_joint_state(message: Any) -> JointSample:
+    """A sensor_msgs/JointState as a JointSample; it has no accelerations (NaN)."""
+    names = list(message.name)
+    order = _joint_order(names)
+    return JointSample(stamp_ns=messages.stamp_ns(message),
+                       positions=_joint_vector(message.position, len(names), order, 'position'),
+                       velocities=_joint_vector(message.velocity, len(names), order, 'velocity'),
+                       accelerations=np.full(6, np.nan))
+
+
+class KinematicsStep:
+    """A joint sample to /arm/poses and /arm/point_motion (eqs. 1-4, Figure 8)."""
+
+    def __init__(self, arm: ArmModel) -> None:
+        self.arm = arm
+
+    def __call__(self, sample: JointSample) -> tuple[bytes, bytes]:
+        accelerations = (None if np.isnan(sample.accelerations).any()
+                         else sample.accelerations)
+        kin = arm_kinematics(sample.positions, self.arm, velocities=sample.velocities,
+                             accelerations=accelerations if accelerations is not None
+                             else np.zeros(6))
+        motion = point_motion(kin)[0]
+        if accelerations is None:
+            motion[3:] = np.nan  # unknown without the joints' accelerations
+        poses = messages.pose_array(sample.stamp_ns, kin.positions[0], kin.quaternions()[0])
+        return poses, messages.named_scalars(sample.stamp_ns, POINT_MOTION_NAMES, motion)
+
+
+class MetricsStep:
+    """A joint sample and its joint points to /swing/metrics (eqs. 7-10).
+
+    Keeps the previous sample's and the first sample's centre-of-mass heights for eq. 9.
+    """
+
+    def __init__(self, arm: ArmModel) -> None:
+        self.arm = arm
+        self.names = metric_names(arm)
+        self.start_heights: np.ndarray | None = None
+        self.previous_heights: np.ndarray | None = None
+
+    def __call__(self, sample: JointSample, points: np.ndarray) -> bytes:
+        points = np.asarray(points, dtype=float).reshape(1, 4, 3)
+        heights = com_heights(points, self.arm.com_fractions)
+        if self.start_heights is None:
+            self.start_heights = heights
+        values = swing_metrics(self.arm, positions=sample.positions,
+                               velocities=sample.velocities,
+                               accelerations=sample.accelerations, points=points,
+                               previous_heights=self.previous_heights,
+                               start_heights=self.start_heights).values[0]
+        self.previous_heights = heights
+        return messages.named_scalars(sample.stamp_ns, self.names, values)
+
+
+class StampJoin:
+    """Pairs items of two streams that carry the same stamp (e.g. joint sample and poses).
+
+    ``add`` returns the pair once both halves are in. At most ``capacity`` unpaired stamps
+    are held; older ones are dropped and counted in ``dropped``.
+    """
+
+    def __init__(self, capacity: int = 1000) -> None:
+        self.capacity = capacity
+        self._pending: OrderedDict[int, list[Any]] = OrderedDict()
+        self.dropped = 0
+
+    def add(self, side: int, stamp_ns: int, item: Any) -> tuple[Any, Any] | None:
+        slot = self._pending.get(stamp_ns)
+        if slot is None:
+            slot = self._pending[stamp_ns] = [None, None]
+            while len(self._pending) > self.capacity:
+                self._pending.popitem(last=False)
+                self.dropped += 1
+        slot[side] = item
+        if slot[0] is not None and slot[1] is not None:
+            del self._pending[stamp_ns]
+            return slot[0], slot[1]
+        return None
