@@ -1,35 +1,33 @@
 # Parameters of the swing_arm_ros nodes, for `--ros-args --params-file config/swing_arm.yaml`
 # (or launch/swing_arm.launch.py). Units: seconds, metres, kilograms.
+# Everything is under /** (each node takes the parameters it declares), so `-p name:=value`
+# given after --params-file overrides a value here; a node-name section would win over -p.
 /**:
   ros__parameters:
-    # The arm (Oh et al.): link lengths, shoulder height; used by kinematics and metrics.
-    upper_arm_length: 0.2804
-    lower_arm_length: 0.3069
-    hand_racket_length: 0.5620
-    shoulder_height: 1.70
+    # The arm (Oh et al.), used by kinematics_node (lengths, height) and metrics_node (all).
+    upper_arm_length: 0.2804      # m, l1
+    lower_arm_length: 0.3069      # m, l2
+    hand_racket_length: 0.5620    # m, l3 = 53.20 + 3.00 cm
+    shoulder_height: 1.70         # m above the ground
+    upper_arm_mass: 2.17          # kg
+    lower_arm_mass: 1.27          # kg
+    hand_racket_mass: 0.83        # kg, hand 0.48 + racket 0.35
+    upper_arm_com_fraction: 0.436 # of l1 from the shoulder (Winter)
+    lower_arm_com_fraction: 0.430 # of l2 from the elbow (Winter)
+    hand_racket_com_fraction: 0.329  # of l3 from the wrist (hand and racket combined)
 
-trajectory_node:
-  ros__parameters:
-    sample_period: 0.0035     # s of swing time between samples (the paper's 100 marks)
-    playback_speed: 1.0       # 0.1 plays the 0.35 s swing in 3.5 s
+    # trajectory_node
+    sample_period: 0.0035         # s of swing time between samples (the paper's 100 marks)
+    playback_speed: 1.0           # 0.1 plays the 0.35 s swing in 3.5 s
     loop: false
-    start_delay: 0.0
-    wait_for_subscribers: false
+    start_delay: 0.0              # s
+    wait_for_subscribers: false   # true: start once kinematics and metrics are connected
 
-kinematics_node:
-  ros__parameters:
-    input: joint_trajectory   # or joint_states (no accelerations)
+    # kinematics_node and metrics_node
+    input: joint_trajectory       # or joint_states (no accelerations)
 
-metrics_node:
-  ros__parameters:
-    input: joint_trajectory
-    upper_arm_mass: 2.17
-    lower_arm_mass: 1.27
-    hand_racket_mass: 0.83
-    upper_arm_com_fraction: 0.436
-    lower_arm_com_fraction: 0.430
-    hand_racket_com_fraction: 0.329
+    # metrics_node
     record: true
-    bag_directory: ''         # empty: bags/swing_<date>_<time>
+    # bag_directory: bags/my_swing  (default: a new bags/swing_<date>_<time>)
     exit_at_end: false
-    end_timeout: 5.0
+    end_timeout: 5.0              # s without a new sample after /swing/end before closing

@@ -41,6 +41,8 @@ def read_messages(path: Path | str) -> dict[str, list[tuple[int, object]]]:
             for conn, timestamp, raw in reader.messages():
                 out[conn.topic].append((timestamp, messages.decode(conn.topic, raw,
                                                                    conn.msgtype)))
+    except FileNotFoundError:
+        raise BagError(f'{path}: no such bag') from None
     except ReaderError as exc:
         raise BagError(f'{path}: cannot be read as a rosbag2 bag: {exc}') from None
     return out

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Sequence
 
 from .errors import SwingArmError
+from .report import add_report_parser
 
 #: The swing shipped with the package (the paper's Table 2).
 PACKAGE_DATA = Path(__file__).resolve().parent.parent / 'data'
@@ -120,6 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
     pipe.add_argument('--executor', choices=('single', 'events'), default='single',
                       help='rclpy executor of each node (default: SingleThreadedExecutor)')
     pipe.set_defaults(func=_cmd_pipeline)
+
+    add_report_parser(sub)
     return parser
 
 

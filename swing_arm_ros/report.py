@@ -12,7 +12,9 @@ reads back from the topics (see :mod:`swing_arm_ros.topics`):
 
 Per-sample messages are joined on their shared header stamp. Only the first swing of a bag
 is used: the samples up to the first time ``time_from_start`` stops increasing (a looping
-live swing starts again at 0).
+live swing starts again at 0). Samples' ``time_from_start`` counts from the swing's first
+sample and the knots' from the file's zero, so sample times are shifted by the first knot's
+time: every time in a report is the swing file's time, whichever the source.
 
 Files written into the output directory (created when missing; these names are replaced,
 nothing else there is touched), every PNG 800 x 500 pixels (8 x 5 in at 100 dpi):
@@ -38,8 +40,10 @@ racket centre's peak speed where its speed, linearly interpolated between sample
 least :data:`IMPACT_SPEED_FRACTION` (90 %) of that peak.
 
 Figures are drawn with matplotlib's object-oriented API on Agg canvases (no pyplot, so no
-global backend is switched and nothing needs a display). matplotlib and tqdm are imported
-only when a report is made, so registering the subcommand costs nothing.
+global backend is switched and nothing needs a display) and written as 256-colour palette
+PNGs with Pillow (a requirement of matplotlib): line plots look the same at a third of the
+bytes. matplotlib and tqdm are imported only when a report is made, so registering the
+subcommand costs nothing.
 """
 
 from __future__ import annotations
@@ -128,7 +132,8 @@ class SwingSeries:
 @dataclass(frozen=True)
 class FigureData:
     """What one figure plots: ``lines`` maps ``'<axes>/<line label>'`` to the line's data,
-    (n, 2) x, y or (n, 3) x, y, z, exactly as handed to matplotlib (after unit conversion)."""
+    (n, 2) x, y or (n, 3) x, y, z in the plotted units, read back from the drawn figure's
+    lines (see :func:`figure_lines`)."""
 
     file: Path
     title: str
@@ -189,11 +194,15 @@ def read_bag_series(path: Path | str) -> SwingSeries:
     from . import messages, topics
 
     path = Path(path)
+    if path.is_file() and _names_bag_file(path):
+        path = path.parent  # metadata.yaml or the storage file named instead of the bag
     if not path.exists():
         raise BagError(f'{path}: no such bag directory')
     if not path.is_dir():
         raise BagError(f'{path}: not a bag directory (a rosbag2 bag is a directory holding '
                        'metadata.yaml)')
+    if not (path / 'metadata.yaml').is_file():
+        raise BagError(f'{path}: not a rosbag2 bag (it has no metadata.yaml)')
     sample_topics = (topics.JOINT_TRAJECTORY, topics.POSES, topics.POINT_MOTION,
                      topics.METRICS)
     wanted = (*sample_topics, topics.KNOTS)
@@ -284,6 +293,9 @@ def _series_from_messages(path: Path, stamps: list[int], by_stamp: dict[str, dic
     knot_angles = np.array([np.asarray(p.positions, dtype=float) for p in knots.points])
     if knot_angles.shape != (len(knot_times), 6):
         raise ValueError(f'{topics.KNOTS} points must have six positions')
+    # Samples count swing time from the swing's first sample, knots carry the file's times:
+    # report both on the file's clock, as a report from the swing file does.
+    times = times + knot_times[0]
     return SwingSeries(
         source=str(path), kind='bag', times=times, positions=joint_array('positions'),
         velocities=joint_array('velocities'), accelerations=joint_array('accelerations'),
@@ -291,9 +303,14 @@ def _series_from_messages(path: Path, stamps: list[int], by_stamp: dict[str, dic
         metrics=metrics, knot_times=knot_times, knot_angles=knot_angles)
 
 
+def _names_bag_file(path: Path) -> bool:
+    """metadata.yaml or a storage file: a bag's own file, standing for its directory."""
+    return path.name == 'metadata.yaml' or path.suffix.lower() in ('.mcap', '.db3')
+
+
 def _is_bag_path(path: Path) -> bool:
-    """A directory, or anything not named like a swing file that does not exist as a file."""
-    if path.is_dir():
+    """A directory or a bag's own file; a missing path unless it is named like a swing file."""
+    if path.is_dir() or _names_bag_file(path):
         return True
     if path.is_file():
         return False
@@ -337,13 +354,19 @@ def impact_window(times: np.ndarray, speed: np.ndarray,
     return start, end
 
 
-def polynomial_node_misses(series: SwingSeries, joint: int = POLYNOMIAL_JOINT,
-                           degree: int = POLYNOMIAL_DEGREE) -> tuple[Any, np.ndarray]:
+def polynomial_degree(series: SwingSeries) -> int:
+    """Figure 4's degree, 10, or one less than the number of nodes of a shorter swing."""
+    return min(POLYNOMIAL_DEGREE, len(series.knot_times) - 1)
+
+
+def polynomial_node_misses(series: SwingSeries,
+                           joint: int = POLYNOMIAL_JOINT) -> tuple[Any, np.ndarray]:
     """Figure 4's least-squares polynomial of one joint (radians) and its misses at the nodes
     (polynomial - node, degrees)."""
     from .trajectory import fit_polynomial
 
-    fit = fit_polynomial(series.knot_times, series.knot_angles[:, joint], degree)
+    fit = fit_polynomial(series.knot_times, series.knot_angles[:, joint],
+                         polynomial_degree(series))
     misses = np.rad2deg(fit(series.knot_times) - series.knot_angles[:, joint])
     return fit, misses
 
@@ -400,7 +423,8 @@ def summarize(series: SwingSeries) -> dict[str, Any]:
                                'max': float(energy.max()), 'max_time_s': at(energy.argmax())},
         'potential_energy_change_step_J2': {'max': float(step.max()),
                                             'max_time_s': at(step.argmax())},
-        'polynomial_fit': {'joint': f'q{POLYNOMIAL_JOINT + 1}', 'degree': POLYNOMIAL_DEGREE,
+        'polynomial_fit': {'joint': f'q{POLYNOMIAL_JOINT + 1}',
+                           'degree': polynomial_degree(series),
                            'nodes': int(len(misses)),
                            'max_node_miss_deg': float(abs(misses[worst])),
                            'max_node_miss_time_s': float(series.knot_times[worst])},
@@ -477,11 +501,11 @@ def _figure4(series: SwingSeries, arm: Any) -> Any:
     ax.plot(series.times, _deg(series.positions[:, j]), '-', color='tab:blue', lw=2,
             label='cubic spline (not-a-knot)')
     ax.plot(dense, _deg(fit(dense)), '--', color='tab:orange', lw=1.8,
-            label=f'degree-{POLYNOMIAL_DEGREE} least-squares polynomial')
+            label=f'degree-{polynomial_degree(series)} least-squares polynomial')
     ax.plot(series.knot_times, _deg(series.knot_angles[:, j]), 'o', color='black', ms=5,
             label=f'nodes ({len(series.knot_times)} samples)')
-    ax.set_title(f'Figure 4: polynomial fit of degree {POLYNOMIAL_DEGREE} vs cubic spline, '
-                 f'q{j + 1}')
+    ax.set_title(f'Figure 4: polynomial fit of degree {polynomial_degree(series)} vs cubic '
+                 f'spline, q{j + 1}')
     ax.set_xlabel('swing time (s)')
     ax.set_ylabel(f'q{j + 1} (deg)')
     ax.grid(alpha=0.3)
@@ -524,7 +548,7 @@ def _figure7(series: SwingSeries, arm: Any) -> Any:
     # A 3-D axes does not take part in constrained layout: place it and the legend by hand.
     figure = Figure(figsize=FIGURE_SIZE_IN, dpi=FIGURE_DPI)
     FigureCanvasAgg(figure)
-    ax = figure.add_axes((0.0, 0.0, 0.70, 0.93), projection='3d', label='swing')
+    ax = figure.add_axes((0.0, -0.02, 0.68, 0.98), projection='3d', label='swing')
     # One polyline shoulder-elbow-wrist-racket centre per sample, NaN between samples.
     chain = np.full((n, 5, 3), np.nan)
     chain[:, :4] = cm
@@ -538,21 +562,21 @@ def _figure7(series: SwingSeries, arm: Any) -> Any:
             label='shoulder (fixed)')
     for k, point in enumerate(('elbow', 'wrist', 'racket_centre'), start=1):
         ax.plot(cm[:, k, 0], cm[:, k, 1], cm[:, k, 2], '.-', color=_POINT_COLOURS[point],
-                lw=1.0, ms=2.5, label=f'{_POINT_LABELS[point]} path')
+                lw=1.2, ms=2, label=f'{_POINT_LABELS[point]} path')
     ax.plot(cm[:1, 3, 0], cm[:1, 3, 1], cm[:1, 3, 2], '^', color='tab:red', ms=7,
             label=f'racket centre at start, {series.times[0]:.2f} s')
     ax.plot(cm[-1:, 3, 0], cm[-1:, 3, 1], cm[-1:, 3, 2], 's', color='tab:red', ms=7,
             label=f'racket centre at end, {series.times[-1]:.2f} s')
-    ax.set_box_aspect(np.ptp(cm.reshape(-1, 3), axis=0), zoom=0.92)
+    ax.set_box_aspect(np.ptp(cm.reshape(-1, 3), axis=0), zoom=0.95)
     ax.set_xlabel('x (cm)')
     ax.set_ylabel('y (cm)')
     ax.set_zlabel('z: height (cm)')
-    ax.view_init(elev=22, azim=-58)
+    ax.view_init(elev=28, azim=-58)
     figure.suptitle(f'Figure 7: the swing, {n} samples over '
                     f'{series.times[-1] - series.times[0]:.2f} s (world frame, z up, cm)',
                     fontsize='medium')
     figure.legend(*ax.get_legend_handles_labels(), loc='center left',
-                  bbox_to_anchor=(0.69, 0.5), fontsize='small', frameon=False)
+                  bbox_to_anchor=(0.70, 0.5), fontsize='small', frameon=False)
     return figure
 
 
@@ -564,7 +588,8 @@ def _figure8(series: SwingSeries, arm: Any) -> Any:
     start, end = impact_window(series.times, series.motion_of('racket_centre_speed'))
     for ax, quantity in ((speed_ax, 'speed'), (acc_ax, 'acceleration')):
         ax.axvspan(start, end, color='gold', alpha=0.3,
-                   label=f'impact window ({start:.3f}-{end:.3f} s)')
+                   label=f'impact window: racket centre $\\geq$ {IMPACT_SPEED_FRACTION:.0%} '
+                   'of peak speed')
         for point in _MOVING_POINTS:
             ax.plot(series.times, series.motion_of(f'{point}_{quantity}'),
                     _POINT_STYLES[point], color=_POINT_COLOURS[point], lw=1.8,
@@ -573,8 +598,14 @@ def _figure8(series: SwingSeries, arm: Any) -> Any:
     speed_ax.set_ylabel('speed (m/s)')
     acc_ax.set_ylabel('acceleration (m/s$^2$)')
     acc_ax.set_xlabel('swing time (s)')
-    speed_ax.set_title('Figure 8: speed (above) and acceleration (below) of the joint points')
-    speed_ax.legend(loc='upper left', fontsize='small')
+    speed_ax.set_title('Figure 8: speed (above) and acceleration (below) of the joint points; '
+                       f'impact window {start:.4f}-{end:.4f} s', fontsize='medium')
+    top = max(series.motion_of(f'{point}_speed').max() for point in _MOVING_POINTS)
+    speed_ax.set_ylim(0.0, 1.25 * top)  # room for the legend above the curves
+    handles, labels = speed_ax.get_legend_handles_labels()
+    order = sorted(range(len(labels)), key=lambda i: labels[i].startswith('impact'))
+    speed_ax.legend([handles[i] for i in order], [labels[i] for i in order], loc='upper left',
+                    ncols=4, fontsize='small')
     return figure
 
 
@@ -596,15 +627,15 @@ def _figure9(series: SwingSeries, arm: Any) -> Any:
     total_ax.set_label('total_stress')
     for j in range(6):
         joint_ax.plot(series.times, terms[:, j], '-', color=f'C{j}', lw=1.6, label=f'q{j + 1}')
-    joint_ax.set_ylabel(f'w$_i$ |q$_i$ - q$_i^N$|\n({unit} x deg)')
+    joint_ax.set_ylabel(f'w$_i$ |q$_i$ - q$_i^N$|\n({unit} × deg)')
     joint_ax.set_title(f'Figure 9: stress (eq. 7) per joint, {set_name.replace("_", " ")} '
                        'weights (above), and total per weight set (below)', fontsize='medium')
-    joint_ax.legend(loc='upper left', ncols=3, fontsize='small')
+    joint_ax.legend(loc='upper left', ncols=4, fontsize='small')
     for k, name in enumerate(series.stress_sets):
         label = f'{name.replace("_", " ")} ({WEIGHT_SET_UNITS.get(name, "weight")})'
         total_ax.plot(series.times, _deg(series.metric(f'stress_{name}')), '-',
                       color=f'C{k + 6}', lw=1.8, label=label)
-    total_ax.set_ylabel('total stress\n(weight x deg)')
+    total_ax.set_ylabel('total stress\n(weight × deg)')
     total_ax.set_xlabel('swing time (s)')
     total_ax.legend(loc='upper left', fontsize='small', title='weights (unit)',
                     title_fontsize='small')
@@ -625,7 +656,8 @@ def _figure10(series: SwingSeries, arm: Any) -> Any:
                         'sample (below)', fontsize='medium')
     change_ax.plot(series.times, series.metric('potential_energy_change_step'), '-',
                    color='tab:brown', lw=1.8,
-                   label='step change, eq. 9: sum (m g)$^2$ ($\\Delta$h)$^2$')
+                   label='step change from the previous sample, eq. 9: '
+                   'sum (m g)$^2$ ($\\Delta$h)$^2$')
     change_ax.set_ylabel('energy change (J$^2$)')
     change_ax.set_xlabel('swing time (s)')
     for ax in (energy_ax, change_ax):
@@ -663,9 +695,15 @@ def figure_lines(figure: Any) -> dict[str, np.ndarray]:
 
 
 def _save(figure: Any, path: Path) -> None:
+    """Render on the Agg canvas and write a 256-colour palette PNG (Pillow, which matplotlib
+    requires): line plots look the same as full colour at a third of the bytes."""
+    from PIL import Image
+
+    figure.canvas.draw()
+    rgb = np.asarray(figure.canvas.buffer_rgba())[..., :3]
+    image = Image.fromarray(np.ascontiguousarray(rgb)).quantize(colors=256)
     try:
-        figure.savefig(path, format='png', dpi=FIGURE_DPI, metadata={'Software': None},
-                       pil_kwargs={'optimize': True})
+        image.save(path, format='PNG', optimize=True)
     except OSError as exc:
         raise ReportError(f'{path}: cannot write the figure: '
                           f'{exc.strerror or _first_line(exc)}') from None
@@ -716,7 +754,7 @@ def write_report(source: Path | str, out_dir: Path | str, *, arm: Any = None,
                disable=None if progress else True)
     try:
         for name, title, draw in bar:
-            bar.set_postfix_str(name, refresh=False)
+            bar.set_postfix_str(name)  # the figure being drawn
             figure = draw(series, arm)
             path = out_dir / name
             _save(figure, path)

@@ -35,3 +35,11 @@ def forehand():
 def arm():
     from swing_arm_ros.arm_model import ArmModel
     return ArmModel()
+
+
+@pytest.fixture(autouse=True)
+def _no_leftover_processes():
+    """A failing ROS test must not leave its node processes running."""
+    yield
+    from ros_processes import kill_leftovers
+    kill_leftovers()

@@ -139,16 +139,26 @@ def print_stats(node_name: str, **stats: Any) -> None:
 
 
 def spin_nodes(nodes: Sequence[Node], *, until: Any = None, executor_name: str = 'single') -> None:
-    """Spin ``nodes`` on one executor until shutdown or until the future ``until`` is done."""
+    """Spin ``nodes`` on one executor until shutdown or until the future ``until`` is done.
+
+    ``'events'`` is rclpy's EventsExecutor. Its blocking ``spin()`` here never returns to
+    Python, so SIGINT/SIGTERM would not stop it: it is spun in ``spin_once`` slices instead.
+    """
     if executor_name == 'events':
         from rclpy.experimental import EventsExecutor
         executor = EventsExecutor()
-    else:
+    elif executor_name == 'single':
         executor = SingleThreadedExecutor()
+    else:
+        raise SystemExit(f"executor must be 'single' or 'events', got {executor_name!r}")
     for node in nodes:
         executor.add_node(node)
     try:
-        if until is None:
+        if executor_name == 'events':
+            context = nodes[0].context
+            while context.ok() and not (until is not None and until.done()):
+                executor.spin_once(timeout_sec=0.2)
+        elif until is None:
             executor.spin()
         else:
             executor.spin_until_future_complete(until)

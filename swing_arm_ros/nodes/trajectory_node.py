@@ -93,11 +93,15 @@ class TrajectoryNode:
                          for t in (topics.POSES, topics.POINT_MOTION))
         return own and downstream
 
+    def _drop_waiter(self) -> None:
+        self._waiter.cancel()
+        self.node.destroy_timer(self._waiter)
+        self._waiter = None
+
     def _maybe_start(self) -> None:
         if not self._ready():
             return
-        self._waiter.cancel()
-        self.node.destroy_timer(self._waiter)
+        self._drop_waiter()
         if self._start_delay > 0:
             self._waiter = self.node.create_timer(self._start_delay, self._start)
         else:
@@ -105,8 +109,7 @@ class TrajectoryNode:
 
     def _start(self) -> None:
         if self._waiter is not None:
-            self.node.destroy_timer(self._waiter)
-            self._waiter = None
+            self._drop_waiter()
         self._timer = self.node.create_timer(self.sample_period / self.playback_speed,
                                              self._publish_sample)
         self.node.get_logger().info('swing started')

@@ -1,0 +1,275 @@
+"""`swing-arm report`: the figures plot the model's numbers, from a swing file or a bag."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import struct
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from conftest import FOREHAND_CSV, TABLE_2_DEG
+from swing_arm_ros import topics
+from swing_arm_ros.bag_writer import SwingBagWriter
+from swing_arm_ros.errors import BagError, SwingArmError, SwingFileError
+from swing_arm_ros.metrics import joint_stress
+from swing_arm_ros.report import (FIGURES, ReportError, add_report_parser, impact_window,
+                                  read_bag_series, summarize, swing_series, write_report)
+from swing_arm_ros.sampled_swing import sample_swing
+from swing_arm_ros.simulate import simulate
+from swing_arm_ros.swing_file import SwingData
+from swing_arm_ros.trajectory import SplineTrajectory, fit_polynomial, sample_times
+
+PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
+FIGURE_NAMES = [name for name, _, _ in FIGURES]
+
+
+@pytest.fixture(scope='module')
+def model(forehand, arm):
+    """The model's own numbers for the shipped forehand, as simulate samples it."""
+    trajectory = SplineTrajectory.from_swing(forehand)
+    return sample_swing(trajectory, arm,
+                        sample_times(trajectory.start, trajectory.end, 0.0035))
+
+
+@pytest.fixture(scope='module')
+def csv_report(tmp_path_factory):
+    return write_report(FOREHAND_CSV, tmp_path_factory.mktemp('csv') / 'report',
+                        progress=False)
+
+
+@pytest.fixture(scope='module')
+def bag_path(tmp_path_factory, forehand, arm):
+    path = tmp_path_factory.mktemp('sim') / 'bag'
+    simulate(forehand, path, arm=arm, start_ns=1_700_000_000_000_000_000)
+    return path
+
+
+@pytest.fixture(scope='module')
+def bag_report(tmp_path_factory, bag_path):
+    return write_report(bag_path, tmp_path_factory.mktemp('bag') / 'report', progress=False)
+
+
+def png_size(path):
+    """(width, height) from a PNG's IHDR chunk, after checking the signature."""
+    head = path.read_bytes()[:24]
+    assert head[:8] == PNG_SIGNATURE, path
+    length, kind, width, height = struct.unpack('>I4sII', head[8:24])
+    assert (length, kind) == (13, b'IHDR'), path
+    return width, height
+
+
+def test_every_file_is_written_and_every_png_is_800_by_500(csv_report):
+    names = [p.name for p in csv_report.files]
+    assert names == FIGURE_NAMES + ['summary.json', 'summary.md']
+    assert sorted(p.name for p in csv_report.out_dir.iterdir()) == sorted(names)
+    for name in FIGURE_NAMES:
+        path = csv_report.out_dir / name
+        assert png_size(path) == (800, 500)
+        assert csv_report.figures[name].size_px == (800, 500)
+        pixels = matplotlib.image.imread(path)
+        assert pixels.shape[:2] == (500, 800)
+        assert pixels.std() > 0.05, f'{name} looks blank'
+    assert json.loads((csv_report.out_dir / 'summary.json').read_text()) == csv_report.summary
+
+
+def test_figure8_plots_the_models_speeds_and_accelerations(csv_report, model):
+    lines = csv_report.figures['fig8_speed_acceleration.png'].lines
+    racket = lines['speed/racket centre']
+    np.testing.assert_array_equal(racket[:, 0], model.times)
+    np.testing.assert_array_equal(racket[:, 1], model.point_motion[:, 2])
+    for k, point in enumerate(('elbow', 'wrist', 'racket centre')):
+        np.testing.assert_array_equal(lines[f'speed/{point}'][:, 1], model.point_motion[:, k])
+        np.testing.assert_array_equal(lines[f'acceleration/{point}'][:, 1],
+                                      model.point_motion[:, 3 + k])
+    peak = csv_report.summary['points']['racket_centre']
+    assert peak['peak_speed_m_s'] == pytest.approx(56.97, abs=0.01)
+    assert peak['peak_speed_time_s'] == pytest.approx(0.2555, abs=1e-9)
+
+
+def test_figure4_polynomial_misses_a_node_and_the_spline_does_not(csv_report, model):
+    lines = csv_report.figures['fig4_polynomial_vs_spline_q1.png'].lines
+    nodes = lines['q1/nodes (18 samples)']
+    np.testing.assert_allclose(nodes[:, 1], TABLE_2_DEG[:, 0], atol=1e-12)
+    spline = lines['q1/cubic spline (not-a-knot)']
+    np.testing.assert_array_equal(spline[:, 1], np.rad2deg(model.joints.positions[:, 0]))
+    poly = lines['q1/degree-10 least-squares polynomial']
+    fit = fit_polynomial(nodes[:, 0], nodes[:, 1], 10)
+    np.testing.assert_allclose(poly[:, 1], fit(poly[:, 0]), atol=1e-9)
+    # The polynomial line, read at the node times, misses a node by more than a degree.
+    misses = np.abs(np.interp(nodes[:, 0], poly[:, 0], poly[:, 1]) - nodes[:, 1])
+    assert misses.max() > 1.0
+    assert csv_report.summary['polynomial_fit']['max_node_miss_deg'] == pytest.approx(
+        np.abs(fit(nodes[:, 0]) - nodes[:, 1]).max())
+    # The spline passes through every node.
+    trajectory = SplineTrajectory(nodes[:, 0], np.deg2rad(TABLE_2_DEG))
+    np.testing.assert_allclose(np.rad2deg(trajectory.positions(nodes[:, 0]))[:, 0],
+                               nodes[:, 1], atol=1e-9)
+
+
+def test_figures5_and_6_plot_every_joints_spline_and_nodes(csv_report, model):
+    for name, joints in (('fig5_splines_q1_q3.png', range(3)), ('fig6_splines_q4_q6.png',
+                                                                range(3, 6))):
+        lines = csv_report.figures[name].lines
+        assert set(lines) == {f'q{j + 1}/{kind}' for j in joints
+                              for kind in ('cubic spline', 'nodes')}
+        for j in joints:
+            np.testing.assert_array_equal(lines[f'q{j + 1}/cubic spline'][:, 1],
+                                          np.rad2deg(model.joints.positions[:, j]))
+            np.testing.assert_allclose(lines[f'q{j + 1}/nodes'][:, 1], TABLE_2_DEG[:, j],
+                                       atol=1e-12)
+
+
+def test_figure7_draws_the_model_arm_in_centimetres(csv_report, model):
+    lines = csv_report.figures['fig7_swing_3d.png'].lines
+    cm = model.kinematics.positions * 100
+    for k, point in ((1, 'elbow'), (2, 'wrist'), (3, 'racket centre')):
+        np.testing.assert_array_equal(lines[f'swing/{point} path'], cm[:, k])
+    np.testing.assert_array_equal(lines['swing/shoulder (fixed)'], [[0, 0, 170]])
+    arm = lines['swing/arm at each of the 101 samples'].reshape(101, 5, 3)
+    np.testing.assert_array_equal(arm[:, :4], cm)
+    assert np.isnan(arm[:, 4]).all()
+
+
+def test_figures9_and_10_plot_the_metrics(csv_report, model, arm):
+    lines = csv_report.figures['fig9_stress.png'].lines
+    terms = np.rad2deg(joint_stress(model.joints.positions, arm.weights('segmental_mass'),
+                                    arm.neutral_posture_rad))
+    for j in range(6):
+        np.testing.assert_allclose(lines[f'joint_stress/q{j + 1}'][:, 1], terms[:, j])
+    total = lines['total_stress/segmental mass (kg)'][:, 1]
+    np.testing.assert_allclose(total, np.rad2deg(model.metrics['stress_segmental_mass']))
+    np.testing.assert_allclose(total, terms.sum(axis=1))
+    assert total[0] == pytest.approx(337.55)  # the paper's Figure 9 at t = 0
+    assert lines['total_stress/segment length (cm)'][0, 1] == pytest.approx(9155.25)
+    energy = csv_report.figures['fig10_potential_energy.png'].lines
+    (upper,) = [v for k, v in energy.items() if k.startswith('potential_energy/')]
+    (lower,) = [v for k, v in energy.items() if k.startswith('potential_energy_change/')]
+    np.testing.assert_array_equal(upper[:, 1], model.metrics['potential_energy'])
+    np.testing.assert_array_equal(lower[:, 1], model.metrics['potential_energy_change_step'])
+    summary = csv_report.summary
+    assert summary['stress']['segmental_mass']['start_deg'] == pytest.approx(337.55)
+    assert summary['potential_energy_J']['max'] == pytest.approx(
+        model.metrics['potential_energy'].max())
+
+
+def test_impact_window_is_the_span_above_90_percent_of_peak(csv_report, model):
+    window = csv_report.summary['impact_window']
+    speed = model.point_motion[:, 2]
+    inside = model.times[speed >= 0.9 * speed.max()]
+    assert window['start_s'] <= inside.min() and window['end_s'] >= inside.max()
+    assert inside.min() - window['start_s'] < 0.0035 and window['end_s'] - inside.max() < 0.0035
+    assert window['start_s'] < window['peak_time_s'] < window['end_s']
+    # Interpolated ends on a hand-made triangle: 0 -> 10 -> 0 over 2 s, 90 % at 0.9 and 1.1.
+    assert impact_window(np.array([0.0, 1.0, 2.0]), np.array([0.0, 10.0, 0.0])) == (
+        pytest.approx(0.9), pytest.approx(1.1))
+    assert impact_window(np.array([0.0, 1.0]), np.array([5.0, 5.0])) == (0.0, 1.0)
+
+
+def flatten(tree, prefix=''):
+    out = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            out.update(flatten(value, f'{prefix}{key}.'))
+        else:
+            out[f'{prefix}{key}'] = value
+    return out
+
+
+def test_a_bag_gives_the_same_report_as_its_swing_file(csv_report, bag_report, bag_path):
+    from_csv, from_bag = flatten(csv_report.summary), flatten(bag_report.summary)
+    assert from_bag.pop('source') == str(bag_path) and from_bag.pop('source_kind') == 'bag'
+    assert from_csv.pop('source') == str(FOREHAND_CSV)
+    assert from_csv.pop('source_kind') == 'swing_csv'
+    assert from_bag.keys() == from_csv.keys()
+    for key, value in from_csv.items():
+        if isinstance(value, str):
+            assert from_bag[key] == value, key
+        else:
+            assert from_bag[key] == pytest.approx(value, rel=1e-7, abs=1e-8), key
+    for name in FIGURE_NAMES:
+        csv_lines, bag_lines = csv_report.figures[name].lines, bag_report.figures[name].lines
+        assert bag_lines.keys() == csv_lines.keys(), name
+        for key, data in csv_lines.items():
+            np.testing.assert_allclose(bag_lines[key], data, rtol=1e-7, atol=1e-6,
+                                       err_msg=f'{name} {key}')
+        assert png_size(bag_report.out_dir / name) == (800, 500)
+    # The bag's metadata.yaml or MCAP file names the bag too.
+    (storage,) = bag_path.glob('*.mcap')
+    for named in (bag_path / 'metadata.yaml', storage):
+        series = read_bag_series(named)
+        assert series.source == str(bag_path) and len(series.times) == 101
+
+
+def test_a_bag_of_a_swing_that_does_not_start_at_zero_keeps_the_files_times(tmp_path,
+                                                                            forehand, arm):
+    shifted = SwingData(times=forehand.times + 1.25, angles_deg=forehand.angles_deg,
+                        source='shifted')
+    simulate(shifted, tmp_path / 'bag', arm=arm)
+    from_bag, from_file = read_bag_series(tmp_path / 'bag'), swing_series(shifted, arm)
+    np.testing.assert_allclose(from_bag.times, from_file.times, atol=1e-9)
+    np.testing.assert_allclose(from_bag.knot_times, from_file.knot_times, atol=1e-9)
+    np.testing.assert_array_equal(from_bag.motion, from_file.motion)
+    np.testing.assert_array_equal(from_bag.metrics, from_file.metrics)
+    np.testing.assert_array_equal(from_bag.points, from_file.points)
+    assert summarize(from_bag)['impact_window']['peak_time_s'] == pytest.approx(1.5055)
+
+
+def test_missing_or_corrupt_bags_raise_bag_error_with_the_path(tmp_path, bag_path):
+    missing = tmp_path / 'no_such_bag'
+    with pytest.raises(BagError, match='no such bag directory') as info:
+        write_report(missing, tmp_path / 'out', progress=False)
+    assert str(missing) in str(info.value)
+
+    empty = tmp_path / 'empty_dir'
+    empty.mkdir()
+    with pytest.raises(BagError) as info:
+        write_report(empty, tmp_path / 'out', progress=False)
+    assert str(info.value) == f'{empty}: not a rosbag2 bag (it has no metadata.yaml)'
+
+    for garbage in ('metadata.yaml', '*.mcap'):
+        corrupt = tmp_path / f'corrupt_{garbage.strip("*.")}'
+        shutil.copytree(bag_path, corrupt)
+        (target,) = corrupt.glob(garbage)
+        target.write_bytes(b'\x00not a bag\xff' * 10)
+        with pytest.raises(BagError) as info:
+            write_report(corrupt, tmp_path / 'out', progress=False)
+        message = str(info.value)
+        assert message.startswith(f'{corrupt}: ') and '\n' not in message
+
+    partial = tmp_path / 'partial_bag'
+    with SwingBagWriter(partial, topics=(topics.TOPIC_BY_NAME[topics.JOINT_STATES],)):
+        pass
+    with pytest.raises(BagError, match='has no /swing/joint_trajectory messages') as info:
+        write_report(partial, tmp_path / 'out', progress=False)
+    assert str(partial) in str(info.value)
+    assert not (tmp_path / 'out').exists()
+
+
+def test_other_user_errors_are_swing_arm_errors(tmp_path):
+    with pytest.raises(SwingFileError, match='no such file'):
+        write_report(tmp_path / 'missing.csv', tmp_path / 'out', progress=False)
+    not_a_dir = tmp_path / 'file'
+    not_a_dir.write_text('x')
+    with pytest.raises(ReportError, match='not a directory') as info:
+        write_report(FOREHAND_CSV, not_a_dir, progress=False)
+    assert isinstance(info.value, SwingArmError) and str(not_a_dir) in str(info.value)
+
+
+def test_report_subcommand_writes_the_report_and_prints_the_table(tmp_path, bag_path, capsys):
+    parser = argparse.ArgumentParser(prog='swing-arm')
+    sub = parser.add_subparsers(dest='command', required=True)
+    add_report_parser(sub)
+    out = tmp_path / 'cli_report'
+    args = parser.parse_args(['report', str(bag_path), '--out', str(out)])
+    assert args.func(args) == 0
+    printed = capsys.readouterr()
+    assert '| racket centre peak speed | 56.97 m/s | 0.2555 s |' in printed.out
+    assert f'wrote 9 files to {out}' in printed.out
+    assert printed.err == ''  # no progress bar when stderr is not a terminal
+    assert '| quantity | value | swing time |' in (out / 'summary.md').read_text()
+    with pytest.raises(SystemExit):
+        parser.parse_args(['report', str(bag_path)])  # --out is required
