@@ -37,7 +37,8 @@ def _serialize(message: Any) -> bytes:
     return bytes(TYPESTORE.serialize_cdr(message, message.__msgtype__))
 
 
-def _header(stamp_ns: int, frame_id: str = '') -> Any:
+def header(stamp_ns: int, frame_id: str = '') -> Any:
+    """A std_msgs/Header of a stamp in integer nanoseconds."""
     sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
     return _Header(stamp=_Time(sec=sec, nanosec=nanosec), frame_id=frame_id)
 
@@ -54,7 +55,7 @@ def _vector(values: Any) -> np.ndarray:
 
 def joint_state(stamp_ns: int, positions: np.ndarray, velocities: np.ndarray) -> bytes:
     """/joint_states: q1..q6 by :data:`JOINT_NAMES`, position (rad), velocity (rad/s)."""
-    return _serialize(_JointState(header=_header(stamp_ns), name=list(JOINT_NAMES),
+    return _serialize(_JointState(header=header(stamp_ns), name=list(JOINT_NAMES),
                                   position=_vector(positions), velocity=_vector(velocities),
                                   effort=_EMPTY))
 
@@ -70,7 +71,7 @@ def joint_trajectory(stamp_ns: int, time_s: float, positions: np.ndarray,
                      velocities: np.ndarray, accelerations: np.ndarray) -> bytes:
     """/swing/joint_trajectory: one point with q, dq/dt, d2q/dt2 and the swing time."""
     point = _trajectory_point(time_s, positions, velocities, accelerations)
-    return _serialize(_JointTrajectory(header=_header(stamp_ns), joint_names=list(JOINT_NAMES),
+    return _serialize(_JointTrajectory(header=header(stamp_ns), joint_names=list(JOINT_NAMES),
                                        points=[point]))
 
 
@@ -79,7 +80,7 @@ def knots(stamp_ns: int, times: np.ndarray, positions: np.ndarray, velocities: n
     """/swing/knots: every sample of the swing file (rad), with the spline's derivatives."""
     points = [_trajectory_point(t, q, qd, qdd)
               for t, q, qd, qdd in zip(times, positions, velocities, accelerations)]
-    return _serialize(_JointTrajectory(header=_header(stamp_ns), joint_names=list(JOINT_NAMES),
+    return _serialize(_JointTrajectory(header=header(stamp_ns), joint_names=list(JOINT_NAMES),
                                        points=points))
 
 
@@ -94,12 +95,12 @@ def pose_array(stamp_ns: int, positions: np.ndarray, quaternions: np.ndarray) ->
                    orientation=_Quaternion(x=float(o[0]), y=float(o[1]), z=float(o[2]),
                                            w=float(o[3])))
              for p, o in zip(positions, quaternions)]
-    return _serialize(_PoseArray(header=_header(stamp_ns, WORLD_FRAME), poses=poses))
+    return _serialize(_PoseArray(header=header(stamp_ns, WORLD_FRAME), poses=poses))
 
 
 def named_scalars(stamp_ns: int, names: Sequence[str], values: np.ndarray) -> bytes:
     """/arm/point_motion and /swing/metrics: one value per name, in ``position``."""
-    return _serialize(_JointState(header=_header(stamp_ns), name=list(names),
+    return _serialize(_JointState(header=header(stamp_ns), name=list(names),
                                   position=_vector(values), velocity=_EMPTY, effort=_EMPTY))
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from . import messages, topics
 from .arm_model import ArmModel
 from .bag_writer import SwingBagWriter
+from .markers import MarkerStyle, arm_markers
 from .metrics import metric_names
 from .sampled_swing import POINT_MOTION_NAMES, SampledSwing, sample_swing
 from .swing_file import SwingData
@@ -38,9 +39,11 @@ class Simulation:
 
 def simulate(swing: SwingData, bag_path: Path, *, arm: ArmModel | None = None,
              sample_period: float = DEFAULT_SAMPLE_PERIOD,
-             start_ns: int | None = None) -> Simulation:
+             start_ns: int | None = None,
+             marker_style: MarkerStyle | None = None) -> Simulation:
     """Sample ``swing`` every ``sample_period`` s of swing time and write every topic to a bag."""
     arm = arm or ArmModel()
+    style = marker_style or MarkerStyle()
     started = time.perf_counter()
     trajectory = SplineTrajectory.from_swing(swing)
     times = sample_times(trajectory.start, trajectory.end, sample_period)
@@ -67,6 +70,10 @@ def simulate(swing: SwingData, bag_path: Path, *, arm: ArmModel | None = None,
                 stamp, kin.positions[i], quaternions[i]))
             bag.write(topics.POINT_MOTION, stamp, messages.named_scalars(
                 stamp, POINT_MOTION_NAMES, sampled.point_motion[i]))
+            if i % style.every == 0:
+                trail = kin.positions[max(0, i - style.trail_length + 1):i + 1, 3]
+                bag.write(topics.MARKERS, stamp, arm_markers(
+                    stamp, kin.positions[i], quaternions[i, 3], trail, style))
             bag.write(topics.METRICS, stamp, messages.named_scalars(
                 stamp, names, sampled.metrics.values[i]))
         bag.write(topics.END, int(stamps[-1]), messages.end_of_swing(len(stamps)))

@@ -7,7 +7,7 @@ functions as ``swing-arm simulate`` (with N = 1), so a live bag equals a simulat
 
 from __future__ import annotations
 
-from collections import OrderedDict
+from collections import OrderedDict, deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,6 +16,7 @@ import numpy as np
 from . import messages
 from .arm_model import ArmModel
 from .kinematics import JOINT_NAMES, arm_kinematics
+from .markers import MarkerStyle, arm_markers
 from .metrics import com_heights, metric_names, swing_metrics
 from .sampled_swing import POINT_MOTION_NAMES, point_motion
 
@@ -81,22 +82,36 @@ def sample_from_joint_state(message: Any) -> JointSample:
 
 
 class KinematicsStep:
-    """A joint sample to /arm/poses and /arm/point_motion (eqs. 1-4, Figure 8)."""
+    """A joint sample to /arm/poses, /arm/point_motion (eqs. 1-4, Figure 8) and, every
+    ``style.every``-th sample, /arm/markers (with the racket centre's trail)."""
 
-    def __init__(self, arm: ArmModel) -> None:
+    def __init__(self, arm: ArmModel, style: MarkerStyle | None = None) -> None:
         self.arm = arm
+        self.style = style or MarkerStyle()
+        self.samples = 0
+        self._trail: deque[np.ndarray] = deque(maxlen=self.style.trail_length)
 
-    def __call__(self, sample: JointSample) -> tuple[bytes, bytes]:
-        accelerations = (None if np.isnan(sample.accelerations).any()
-                         else sample.accelerations)
+    def set_style(self, style: MarkerStyle) -> None:
+        self.style = style
+        self._trail = deque(self._trail, maxlen=style.trail_length)
+
+    def __call__(self, sample: JointSample) -> tuple[bytes, bytes, bytes | None]:
+        """(poses, point motion, markers or None) of one sample."""
+        known_acc = not np.isnan(sample.accelerations).any()
         kin = arm_kinematics(sample.positions, self.arm, velocities=sample.velocities,
-                             accelerations=accelerations if accelerations is not None
-                             else np.zeros(6))
+                             accelerations=sample.accelerations if known_acc else np.zeros(6))
         motion = point_motion(kin)[0]
-        if accelerations is None:
+        if not known_acc:
             motion[3:] = np.nan  # unknown without the joints' accelerations
-        poses = messages.pose_array(sample.stamp_ns, kin.positions[0], kin.quaternions()[0])
-        return poses, messages.named_scalars(sample.stamp_ns, POINT_MOTION_NAMES, motion)
+        points, quaternions = kin.positions[0], kin.quaternions()[0]
+        self._trail.append(points[3])
+        markers = None
+        if self.samples % self.style.every == 0:
+            markers = arm_markers(sample.stamp_ns, points, quaternions[3],
+                                  np.array(self._trail), self.style)
+        self.samples += 1
+        poses = messages.pose_array(sample.stamp_ns, points, quaternions)
+        return poses, messages.named_scalars(sample.stamp_ns, POINT_MOTION_NAMES, motion), markers
 
 
 class MetricsStep:

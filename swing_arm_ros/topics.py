@@ -19,6 +19,9 @@ topic                        type                                 content
 PlotJuggler shows them as ``/swing/metrics/<name>/position`` and ``ros2 topic echo`` prints
 names beside values, so every metric of a sample is one message yet plots by name.
 
+Every ``every``-th sample (default 10): /arm/markers (visualization_msgs/msg/MarkerArray,
+RViz markers of the arm and the racket's trail; see :mod:`swing_arm_ros.markers`).
+
 Latched (transient local, a late subscriber still gets them):
 /swing/knots (trajectory_msgs/msg/JointTrajectory: the swing file's samples as points) and
 /swing/end (std_msgs/msg/UInt32: the number of samples published, sent once when a
@@ -35,6 +38,7 @@ KNOTS = '/swing/knots'
 END = '/swing/end'
 POSES = '/arm/poses'
 POINT_MOTION = '/arm/point_motion'
+MARKERS = '/arm/markers'
 METRICS = '/swing/metrics'
 
 #: Frame of every pose: REP 103 world, z up, metres.
@@ -46,25 +50,28 @@ SAMPLE_DEPTH = 1000
 
 @dataclass(frozen=True)
 class TopicSpec:
-    """A topic of the pipeline: name, ROS 2 message type, QoS (always reliable, keep last)."""
+    """A topic of the pipeline: name, ROS 2 message type, QoS (always reliable, keep last),
+    and whether it carries one message per sample."""
 
     name: str
     msgtype: str
     depth: int
     latched: bool = False
+    per_sample: bool = True
 
 
 TOPICS: tuple[TopicSpec, ...] = (
     TopicSpec(JOINT_STATES, 'sensor_msgs/msg/JointState', SAMPLE_DEPTH),
     TopicSpec(JOINT_TRAJECTORY, 'trajectory_msgs/msg/JointTrajectory', SAMPLE_DEPTH),
-    TopicSpec(KNOTS, 'trajectory_msgs/msg/JointTrajectory', 1, latched=True),
-    TopicSpec(END, 'std_msgs/msg/UInt32', 1, latched=True),
+    TopicSpec(KNOTS, 'trajectory_msgs/msg/JointTrajectory', 1, latched=True, per_sample=False),
+    TopicSpec(END, 'std_msgs/msg/UInt32', 1, latched=True, per_sample=False),
     TopicSpec(POSES, 'geometry_msgs/msg/PoseArray', SAMPLE_DEPTH),
     TopicSpec(POINT_MOTION, 'sensor_msgs/msg/JointState', SAMPLE_DEPTH),
+    TopicSpec(MARKERS, 'visualization_msgs/msg/MarkerArray', 100, per_sample=False),
     TopicSpec(METRICS, 'sensor_msgs/msg/JointState', SAMPLE_DEPTH),
 )
 
 TOPIC_BY_NAME = {spec.name: spec for spec in TOPICS}
 
 #: Topics that carry one message per sample of the swing.
-SAMPLE_TOPICS = tuple(spec.name for spec in TOPICS if not spec.latched)
+SAMPLE_TOPICS = tuple(spec.name for spec in TOPICS if spec.per_sample)

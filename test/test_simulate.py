@@ -46,7 +46,7 @@ def test_every_topic_with_its_type_qos_and_count(simulated):
         (qos,) = conn.ext.offered_qos_profiles
         assert qos.reliability.name == 'RELIABLE'
         assert qos.durability.name == ('TRANSIENT_LOCAL' if spec.latched else 'VOLATILE')
-        expected = 1 if spec.latched else 101
+        expected = 1 if spec.latched else 101 if spec.per_sample else 11
         assert len(msgs[spec.name]) == expected == result.counts[spec.name]
     meta = yaml.safe_load((result.bag_path / 'metadata.yaml').read_text())
     info = meta['rosbag2_bagfile_information']
@@ -111,7 +111,7 @@ def test_cli_writes_a_bag_refuses_to_overwrite_and_prints_a_summary(tmp_path):
     assert '/arm/poses' in run.stdout and '351' in run.stdout
     assert 'racket_centre' in run.stdout and '337.55' in run.stdout
     with Reader(bag) as reader:
-        assert reader.message_count == 5 * 351 + 2
+        assert reader.message_count == 5 * 351 + 36 + 2
     again = subprocess.run(cmd, capture_output=True, text=True, check=False)
     assert again.returncode == 2
     assert again.stderr.strip() == (f'swing-arm: error: {bag} exists already; not overwriting '

@@ -3,17 +3,21 @@
 Reads /swing/joint_trajectory (q, dq/dt, d2q/dt2 of each sample; parameter
 ``input: joint_trajectory``, the default) or plain /joint_states (``input: joint_states``,
 for sources that only have those, e.g. another robot's bag; point accelerations are then
-NaN). Publishes /arm/poses and /arm/point_motion with the input's stamp.
+NaN). Publishes /arm/poses and /arm/point_motion with the input's stamp, and every
+``marker_every``-th sample /arm/markers for RViz (colours ``marker_*_color`` as r, g, b, a;
+sizes in metres; see :mod:`swing_arm_ros.markers`).
 """
 
 from __future__ import annotations
 
 import sys
+from dataclasses import fields, replace
 
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
 from .. import messages, topics
+from ..markers import MarkerStyle
 from ..streaming import (InvalidSample, KinematicsStep, sample_from_joint_state,
                          sample_from_trajectory)
 from .ros_adapter import (ArmParameters, DropCounter, create_raw_subscription,
@@ -43,13 +47,46 @@ class KinematicsNode:
         self.step = KinematicsStep(ArmParameters(
             node, ('upper_arm_length', 'lower_arm_length', 'hand_racket_length',
                    'shoulder_height'), on_change=self._arm_changed).arm)
+        self.step.set_style(self._declare_marker_style())
+        node.add_on_set_parameters_callback(self._check_marker_style)
         self.input_topic, self._to_sample = INPUTS[source]
         self.publishers = {t: create_topic_publisher(node, t)
-                           for t in (topics.POSES, topics.POINT_MOTION)}
+                           for t in (topics.POSES, topics.POINT_MOTION, topics.MARKERS)}
         self.published = {t: 0 for t in self.publishers}
         self.received = {self.input_topic: 0}
         self.drops = DropCounter(node)
         self._subscription = create_raw_subscription(node, self.input_topic, self._on_sample)
+
+    def _declare_marker_style(self) -> MarkerStyle:
+        defaults = MarkerStyle()
+        values = {}
+        for f in fields(MarkerStyle):
+            name = 'marker_' + f.name
+            default = getattr(defaults, f.name)
+            value = list(default) if isinstance(default, tuple) else default
+            description = ('r, g, b, a in [0, 1]' if f.name.endswith('color') else
+                           'publish markers every N-th sample' if f.name == 'every' else
+                           'samples of the racket trail' if f.name == 'trail_length' else 'm')
+            got = self.node.declare_parameter(name, value, ParameterDescriptor(
+                description=f'RViz marker {f.name.replace("_", " ")}: {description}')).value
+            values[f.name] = tuple(got) if isinstance(default, tuple) else got
+        try:
+            return MarkerStyle(**values).validated()
+        except ValueError as exc:
+            raise SystemExit(f'{self.node.get_name()}: {exc}') from None
+
+    def _check_marker_style(self, parameters) -> SetParametersResult:
+        changes = {p.name[len('marker_'):]: p.value for p in parameters
+                   if p.name.startswith('marker_')}
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            changes = {k: tuple(v) if k.endswith('color') else v for k, v in changes.items()}
+            style = replace(self.step.style, **changes).validated()
+        except (TypeError, ValueError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.step.set_style(style)
+        return SetParametersResult(successful=True)
 
     def _arm_changed(self, arm) -> None:
         self.step.arm = arm
@@ -67,11 +104,14 @@ class KinematicsNode:
         except Exception:  # noqa: BLE001 - undecodable bytes from a foreign publisher
             self.drops.drop(self.input_topic, 'cannot be decoded')
             return
-        poses, motion = self.step(sample)
+        poses, motion, markers = self.step(sample)
         self.publishers[topics.POSES].publish(poses)
         self.publishers[topics.POINT_MOTION].publish(motion)
         self.published[topics.POSES] += 1
         self.published[topics.POINT_MOTION] += 1
+        if markers is not None:
+            self.publishers[topics.MARKERS].publish(markers)
+            self.published[topics.MARKERS] += 1
 
     def finish(self) -> None:
         print_stats(self.node.get_name(), published=self.published, received=self.received,

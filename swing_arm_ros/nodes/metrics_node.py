@@ -28,7 +28,7 @@ from .ros_adapter import (ArmParameters, DropCounter, create_raw_subscription,
 
 #: Topics other nodes publish that the recorder subscribes to.
 RECORDED_INPUTS = (topics.JOINT_STATES, topics.JOINT_TRAJECTORY, topics.KNOTS, topics.END,
-                   topics.POSES, topics.POINT_MOTION)
+                   topics.POSES, topics.POINT_MOTION, topics.MARKERS)
 
 
 class MetricsNode:
