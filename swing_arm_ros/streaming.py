@@ -27,7 +27,7 @@ class InvalidSample(ValueError):
 
 @dataclass(frozen=True)
 class JointSample:
-    """One sample of q1..q6 (rad) with its derivatives; ``accelerations`` may be NaN."""
+    """One sample of q1..q6 (rad) with its derivatives; unknown derivatives are NaN."""
 
     stamp_ns: int
     positions: np.ndarray
@@ -48,8 +48,12 @@ def _joint_order(names: list[str]) -> np.ndarray | None:
     return np.array([index[name] for name in JOINT_NAMES])
 
 
-def _joint_vector(values: Any, count: int, order: np.ndarray | None, what: str) -> np.ndarray:
+def _joint_vector(values: Any, count: int, order: np.ndarray | None, what: str, *,
+                  optional: bool = False) -> np.ndarray:
+    """A message's per-joint array in q1..q6 order; empty and ``optional`` gives NaN (unknown)."""
     values = np.asarray(values, dtype=float)
+    if optional and values.size == 0:
+        return np.full(len(JOINT_NAMES), np.nan)
     if values.shape != (count,):
         raise InvalidSample(f'{what} has {values.size} values for {count} joint names')
     values = values if order is None else values[order]
@@ -66,18 +70,21 @@ def sample_from_trajectory(message: Any) -> JointSample:
     order = _joint_order(names)
     return JointSample(stamp_ns=messages.stamp_ns(message),
                        positions=_joint_vector(point.positions, len(names), order, 'positions'),
-                       velocities=_joint_vector(point.velocities, len(names), order, 'velocities'),
+                       velocities=_joint_vector(point.velocities, len(names), order,
+                                                'velocities', optional=True),
                        accelerations=_joint_vector(point.accelerations, len(names), order,
-                                                   'accelerations'))
+                                                   'accelerations', optional=True))
 
 
 def sample_from_joint_state(message: Any) -> JointSample:
-    """A sensor_msgs/JointState as a JointSample; it has no accelerations (NaN)."""
+    """A sensor_msgs/JointState as a JointSample; it has no accelerations (NaN), and an
+    empty ``velocity`` (allowed by JointState) gives unknown (NaN) velocities."""
     names = list(message.name)
     order = _joint_order(names)
     return JointSample(stamp_ns=messages.stamp_ns(message),
                        positions=_joint_vector(message.position, len(names), order, 'position'),
-                       velocities=_joint_vector(message.velocity, len(names), order, 'velocity'),
+                       velocities=_joint_vector(message.velocity, len(names), order,
+                                                'velocity', optional=True),
                        accelerations=np.full(6, np.nan))
 
 
@@ -126,6 +133,10 @@ class MetricsStep:
         self.start_heights: np.ndarray | None = None
         self.previous_heights: np.ndarray | None = None
 
+    def restart(self) -> None:
+        """Forget the eq. 9 references: the next sample starts a new swing."""
+        self.start_heights = self.previous_heights = None
+
     def __call__(self, sample: JointSample, points: np.ndarray) -> bytes:
         points = np.asarray(points, dtype=float).reshape(1, 4, 3)
         heights = com_heights(points, self.arm.com_fractions)
@@ -143,24 +154,50 @@ class MetricsStep:
 class StampJoin:
     """Pairs items of two streams that carry the same stamp (e.g. joint sample and poses).
 
-    ``add`` returns the pair once both halves are in. At most ``capacity`` unpaired stamps
-    are held; older ones are dropped and counted in ``dropped``.
+    ``add`` returns the pair once both halves are in. Each stream arrives in stamp order, so
+    when the pair for stamp S completes, every unpaired item older than S will never be
+    paired: it is dropped and counted in ``unpaired[side]`` (side 0 waited in vain for side
+    1, e.g. joint samples whose poses never came while the kinematics node was down). At
+    most ``capacity`` unpaired stamps are held.
     """
 
     def __init__(self, capacity: int = 1000) -> None:
         self.capacity = capacity
         self._pending: OrderedDict[int, list[Any]] = OrderedDict()
-        self.dropped = 0
+        self.unpaired = [0, 0]
+
+    def _evict_oldest(self) -> None:
+        _, slot = self._pending.popitem(last=False)
+        self.unpaired[0 if slot[0] is not None else 1] += 1
 
     def add(self, side: int, stamp_ns: int, item: Any) -> tuple[Any, Any] | None:
         slot = self._pending.get(stamp_ns)
         if slot is None:
             slot = self._pending[stamp_ns] = [None, None]
             while len(self._pending) > self.capacity:
-                self._pending.popitem(last=False)
-                self.dropped += 1
+                self._evict_oldest()
         slot[side] = item
-        if slot[0] is not None and slot[1] is not None:
-            del self._pending[stamp_ns]
-            return slot[0], slot[1]
-        return None
+        if slot[0] is None or slot[1] is None:
+            return None
+        del self._pending[stamp_ns]
+        while self._pending and next(iter(self._pending)) < stamp_ns:
+            self._evict_oldest()
+        return slot[0], slot[1]
+
+
+class StampGuard:
+    """Checks that one input's stamps increase: a repeated stamp is a duplicate (drop it);
+    an earlier one means the source started again (a looping player), which callers count."""
+
+    REPEATED = 'repeated stamp'
+    WENT_BACK = 'stamp went back'
+
+    def __init__(self) -> None:
+        self.last: int | None = None
+
+    def check(self, stamp_ns: int) -> str | None:
+        """None for a new, later stamp; else REPEATED or WENT_BACK (and remembers it)."""
+        last, self.last = self.last, stamp_ns
+        if last is None or stamp_ns > last:
+            return None
+        return self.REPEATED if stamp_ns == last else self.WENT_BACK

@@ -18,10 +18,10 @@ from rclpy.node import Node
 
 from .. import messages, topics
 from ..markers import MarkerStyle
-from ..streaming import (InvalidSample, KinematicsStep, sample_from_joint_state,
+from ..streaming import (InvalidSample, KinematicsStep, StampGuard, sample_from_joint_state,
                          sample_from_trajectory)
-from .ros_adapter import (ArmParameters, DropCounter, create_raw_subscription,
-                          create_topic_publisher, print_stats, run)
+from .ros_adapter import (ArmParameters, NodeDiagnostics, create_raw_subscription,
+                          create_topic_publisher, print_stats, publish_while_running, run)
 
 #: The inputs the node can read: topic and how to turn its message into a joint sample.
 INPUTS = {
@@ -54,7 +54,9 @@ class KinematicsNode:
                            for t in (topics.POSES, topics.POINT_MOTION, topics.MARKERS)}
         self.published = {t: 0 for t in self.publishers}
         self.received = {self.input_topic: 0}
-        self.drops = DropCounter(node)
+        self.stamps = StampGuard()
+        self.diagnostics = NodeDiagnostics(node, lambda: {'published': self.published,
+                                                          'received': self.received})
         self._subscription = create_raw_subscription(node, self.input_topic, self._on_sample)
 
     def _declare_marker_style(self) -> MarkerStyle:
@@ -99,23 +101,26 @@ class KinematicsNode:
         try:
             sample = self._to_sample(messages.decode(self.input_topic, data))
         except InvalidSample as exc:
-            self.drops.drop(self.input_topic, str(exc))
+            self.diagnostics.drop(self.input_topic, str(exc))
             return
         except Exception:  # noqa: BLE001 - undecodable bytes from a foreign publisher
-            self.drops.drop(self.input_topic, 'cannot be decoded')
+            self.diagnostics.drop(self.input_topic, 'cannot be decoded')
             return
+        verdict = self.stamps.check(sample.stamp_ns)
+        if verdict == StampGuard.REPEATED:
+            self.diagnostics.drop(self.input_topic, verdict)
+            return
+        if verdict == StampGuard.WENT_BACK:
+            self.diagnostics.event(f'{self.input_topic}: {verdict}')
         poses, motion, markers = self.step(sample)
-        self.publishers[topics.POSES].publish(poses)
-        self.publishers[topics.POINT_MOTION].publish(motion)
-        self.published[topics.POSES] += 1
-        self.published[topics.POINT_MOTION] += 1
-        if markers is not None:
-            self.publishers[topics.MARKERS].publish(markers)
-            self.published[topics.MARKERS] += 1
+        outputs = ((topics.POSES, poses), (topics.POINT_MOTION, motion), (topics.MARKERS, markers))
+        for topic, data in outputs:
+            if data is not None and publish_while_running(self.node, self.publishers[topic], data):
+                self.published[topic] += 1
 
     def finish(self) -> None:
         print_stats(self.node.get_name(), published=self.published, received=self.received,
-                    dropped=self.drops.counts)
+                    dropped=self.diagnostics.dropped, events=self.diagnostics.events)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -14,6 +14,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from rclpy.task import Future
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
@@ -21,10 +23,10 @@ from rclpy.node import Node
 from .. import messages, topics
 from ..bag_writer import SwingBagWriter, timestamped_bag_path
 from ..errors import SwingArmError
-from ..streaming import InvalidSample, MetricsStep, StampJoin
+from ..streaming import InvalidSample, MetricsStep, StampGuard, StampJoin
 from .kinematics_node import INPUTS
-from .ros_adapter import (ArmParameters, DropCounter, create_raw_subscription,
-                          create_topic_publisher, print_stats, run)
+from .ros_adapter import (ArmParameters, NodeDiagnostics, create_raw_subscription,
+                          create_topic_publisher, print_stats, publish_while_running, run)
 
 #: Topics other nodes publish that the recorder subscribes to.
 RECORDED_INPUTS = (topics.JOINT_STATES, topics.JOINT_TRAJECTORY, topics.KNOTS, topics.END,
@@ -60,7 +62,7 @@ class MetricsNode:
         self.input_topic, self._to_sample = INPUTS[source]
         self.step = MetricsStep(ArmParameters(node, on_change=self._arm_changed).arm)
         self.join = StampJoin()
-        self.drops = DropCounter(node)
+        self.stamps = {self.input_topic: StampGuard(), topics.POSES: StampGuard()}
         self.bag: SwingBagWriter | None = None
         if record:
             path = Path(bag_directory) if bag_directory else timestamped_bag_path()
@@ -72,6 +74,7 @@ class MetricsNode:
         self.metrics_publisher = create_topic_publisher(node, topics.METRICS)
         self.published = {topics.METRICS: 0}
         self.received = {topic: 0 for topic in RECORDED_INPUTS}
+        self.diagnostics = NodeDiagnostics(node, self._counters)
         self.expected_samples: int | None = None
         self.done = Future() if self.exit_at_end else None
         self._progress = (-1, 0.0)
@@ -82,6 +85,24 @@ class MetricsNode:
 
     def _arm_changed(self, arm) -> None:
         self.step.arm = arm
+
+    def _counters(self) -> dict[str, dict[str, int]]:
+        recorded = dict(self.bag.counts) if self.bag is not None else {}
+        return {'published': self.published, 'received': self.received, 'recorded': recorded,
+                'gaps': {'joint samples without poses': self.join.unpaired[0],
+                         'poses without a joint sample': self.join.unpaired[1]}}
+
+    def _fresh(self, topic: str, stamp_ns: int) -> bool:
+        """False for a repeated stamp (dropped); a stamp going back restarts eq. 9."""
+        verdict = self.stamps[topic].check(stamp_ns)
+        if verdict == StampGuard.REPEATED:
+            self.diagnostics.drop(topic, verdict)
+            return False
+        if verdict == StampGuard.WENT_BACK:
+            self.diagnostics.event(f'{topic}: {verdict}')
+            if topic == self.input_topic:
+                self.step.restart()
+        return True
 
     def _now_ns(self) -> int:
         return self.node.get_clock().now().nanoseconds
@@ -103,12 +124,13 @@ class MetricsNode:
         try:
             sample = self._to_sample(messages.decode(self.input_topic, data))
         except InvalidSample as exc:
-            self.drops.drop(self.input_topic, str(exc))
+            self.diagnostics.drop(self.input_topic, str(exc))
             return
         except Exception:  # noqa: BLE001 - undecodable bytes from a foreign publisher
-            self.drops.drop(self.input_topic, 'cannot be decoded')
+            self.diagnostics.drop(self.input_topic, 'cannot be decoded')
             return
-        self._joined(self.join.add(0, sample.stamp_ns, sample))
+        if self._fresh(self.input_topic, sample.stamp_ns):
+            self._joined(self.join.add(0, sample.stamp_ns, sample))
 
     def _on_poses(self, data: bytes) -> None:
         try:
@@ -116,20 +138,25 @@ class MetricsNode:
             points = messages.pose_positions(message)
             if points.shape != (4, 3):
                 raise InvalidSample(f'{len(message.poses)} poses, expected 4')
+            if not np.all(np.isfinite(points)):
+                raise InvalidSample('positions are not finite')
         except InvalidSample as exc:
-            self.drops.drop(topics.POSES, str(exc))
+            self.diagnostics.drop(topics.POSES, str(exc))
             return
         except Exception:  # noqa: BLE001
-            self.drops.drop(topics.POSES, 'cannot be decoded')
+            self.diagnostics.drop(topics.POSES, 'cannot be decoded')
             return
-        self._joined(self.join.add(1, messages.stamp_ns(message), points))
+        stamp = messages.stamp_ns(message)
+        if self._fresh(topics.POSES, stamp):
+            self._joined(self.join.add(1, stamp, points))
 
     def _joined(self, pair) -> None:
         if pair is None:
             return
         sample, points = pair
         data = self.step(sample, points)
-        self.metrics_publisher.publish(data)
+        if not publish_while_running(self.node, self.metrics_publisher, data):
+            return
         self.published[topics.METRICS] += 1
         if self.bag is not None and not self.bag.closed:
             self.bag.write(topics.METRICS, self._now_ns(), data)
@@ -171,8 +198,8 @@ class MetricsNode:
         self.close_bag()
         print_stats(self.node.get_name(), published=self.published, received=self.received,
                     recorded=dict(self.bag.counts) if self.bag else {},
-                    bag=str(self.bag.path) if self.bag else '', dropped=self.drops.counts,
-                    unpaired_dropped=self.join.dropped)
+                    bag=str(self.bag.path) if self.bag else '', dropped=self.diagnostics.dropped,
+                    events=self.diagnostics.events, gaps=self._counters()['gaps'])
 
 
 def main(args: list[str] | None = None) -> int:

@@ -41,6 +41,22 @@ def create_topic_publisher(node: Node, topic: str):
     return node.create_publisher(message_class(spec.msgtype), topic, qos_profile(spec))
 
 
+def publish_while_running(node: Node, publisher, data: bytes) -> bool:
+    """Publish; False (instead of an exception) when a signal shut the context down meanwhile.
+
+    rclpy's signal handler shuts the context down from another thread, so a callback that is
+    running when SIGINT/SIGTERM arrives can find its publisher invalid. Only that case is
+    swallowed; the caller then neither counts nor records the message.
+    """
+    try:
+        publisher.publish(data)
+    except Exception:  # noqa: BLE001 - rclpy raises RCLError/InvalidHandle types here
+        if node.context.ok():
+            raise
+        return False
+    return True
+
+
 def create_raw_subscription(node: Node, topic: str, callback: Callable[[bytes], None]):
     """A subscription that hands over the serialized bytes, as the wire carried them."""
     spec = TOPIC_BY_NAME[topic]
@@ -119,18 +135,54 @@ class ArmParameters:
         return SetParametersResult(successful=True)
 
 
-class DropCounter:
-    """Counts unusable input per reason and warns, at most once a second per node."""
+class NodeDiagnostics:
+    """A node's counters on /diagnostics (diagnostic_msgs/DiagnosticArray), once a second.
 
-    def __init__(self, node: Node) -> None:
+    ``counters()`` returns {group: {key: count}} (e.g. published/received per topic);
+    ``drop`` and ``event`` add to the 'dropped' and 'events' groups. The status is WARN when
+    something was dropped or an event (a gap, a restart of the source) happened since the last
+    report, else OK; warnings in the log are throttled to one a second.
+    """
+
+    def __init__(self, node: Node, counters: Callable[[], dict[str, dict[str, int]]],
+                 period: float = 1.0) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+
         self._node = node
-        self.counts: dict[str, int] = {}
+        self._counters = counters
+        self.dropped: dict[str, int] = {}
+        self.events: dict[str, int] = {}
+        self._reported = 0
+        self._publisher = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._timer = node.create_timer(period, self.publish)
 
     def drop(self, topic: str, reason: str) -> None:
         key = f'{topic}: {reason}'
-        self.counts[key] = self.counts.get(key, 0) + 1
+        self.dropped[key] = self.dropped.get(key, 0) + 1
         self._node.get_logger().warning(
-            f'dropped a message on {key} ({self.counts[key]} so far)', throttle_duration_sec=1.0)
+            f'dropped a message on {key} ({self.dropped[key]} so far)', throttle_duration_sec=1.0)
+
+    def event(self, what: str, count: int = 1) -> None:
+        self.events[what] = self.events.get(what, 0) + count
+        self._node.get_logger().warning(f'{what} ({self.events[what]} so far)',
+                                        throttle_duration_sec=1.0)
+
+    def publish(self) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        groups = {**self._counters(), 'dropped': self.dropped, 'events': self.events}
+        problems = sum(self.dropped.values()) + sum(self.events.values())
+        new, self._reported = problems - self._reported, problems
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if new else DiagnosticStatus.OK,
+            name=f'swing_arm_ros: {self._node.get_name()}', hardware_id=self._node.get_name(),
+            message=(f'{new} dropped message(s) or event(s) in the last report period' if new
+                     else 'ok'),
+            values=[KeyValue(key=f'{group} {key}', value=str(value))
+                    for group, counts in groups.items() for key, value in sorted(counts.items())])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self._node.get_clock().now().to_msg()
+        publish_while_running(self._node, self._publisher, array)
 
 
 def print_stats(node_name: str, **stats: Any) -> None:

@@ -19,7 +19,8 @@ from ..cli import default_swing_path
 from ..errors import SwingArmError
 from ..swing_file import load_swing
 from ..trajectory import SplineTrajectory, sample_times
-from .ros_adapter import create_topic_publisher, print_stats, run
+from .ros_adapter import (NodeDiagnostics, create_topic_publisher, print_stats,
+                          publish_while_running, run)
 
 _SAMPLE_TOPICS = (topics.JOINT_TRAJECTORY, topics.JOINT_STATES)
 
@@ -68,6 +69,7 @@ class TrajectoryNode:
         self.samples_published = 0
         self._timer = None
         self._start_delay = start_delay
+        self.diagnostics = NodeDiagnostics(node, lambda: {'published': self.published})
         self._publish(topics.KNOTS, self._knots_message())
         node.get_logger().info(
             f'{swing.source}: {len(swing)} samples, {swing.duration:.4f} s; publishing every '
@@ -81,8 +83,8 @@ class TrajectoryNode:
                               self.trajectory.accelerations(t))
 
     def _publish(self, topic: str, data: bytes) -> None:
-        self.publishers[topic].publish(data)
-        self.published[topic] += 1
+        if publish_while_running(self.node, self.publishers[topic], data):
+            self.published[topic] += 1
 
     def _ready(self) -> bool:
         if not self.wait_for_subscribers:
