@@ -107,3 +107,61 @@ def wait_for(condition, timeout: float, what: str, procs: tuple[Proc, ...] = ())
         time.sleep(0.05)
     logs = '\n'.join(f'--- {p.name}\n{p.log()}' for p in procs)
     raise AssertionError(f'timed out after {timeout} s waiting for {what}\n{logs}')
+
+
+class TestNode:
+    """An rclpy node of the test process itself, in the test's ROS domain, with its own context.
+
+    Use as a context manager: ``publisher``/``collect`` make endpoints, ``spin_until`` spins.
+    """
+
+    def __init__(self, env: dict[str, str], name: str = 'test_node') -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self._rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=int(env['ROS_DOMAIN_ID']))
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def __enter__(self) -> 'TestNode':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.context)
+
+    @staticmethod
+    def qos(depth: int = 1000, latched: bool = False):
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
+                                      else DurabilityPolicy.VOLATILE))
+
+    def publisher(self, msg_class, topic: str, depth: int = 1000):
+        return self.node.create_publisher(msg_class, topic, self.qos(depth))
+
+    def collect(self, msg_class, topic: str, depth: int = 1000, latched: bool = False) -> list:
+        received: list = []
+        self.node.create_subscription(msg_class, topic, received.append,
+                                      self.qos(depth, latched))
+        return received
+
+    def spin_until(self, condition, timeout: float, what: str, procs=()) -> None:
+        deadline = time.monotonic() + timeout
+        while not condition():
+            for proc in procs:
+                if proc.popen.poll() is not None:
+                    raise AssertionError(f'{proc.name} exited ({proc.popen.returncode}) while '
+                                         f'waiting for {what}:\n{proc.log()}')
+            if time.monotonic() > deadline:
+                raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def spin_for(self, seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)

@@ -11,6 +11,7 @@ in, or ``end_timeout`` s passed without a new one.
 
 from __future__ import annotations
 
+import shutil
 import sys
 from pathlib import Path
 
@@ -21,8 +22,8 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 
 from .. import messages, topics
-from ..bag_writer import SwingBagWriter, timestamped_bag_path
-from ..errors import SwingArmError
+from ..bag_writer import SwingBagWriter, check_bag_path, timestamped_bag_path
+from ..errors import BagError, SwingArmError
 from ..streaming import InvalidSample, MetricsStep, StampGuard, StampJoin
 from .kinematics_node import INPUTS
 from .ros_adapter import (ArmParameters, NodeDiagnostics, create_raw_subscription,
@@ -31,6 +32,17 @@ from .ros_adapter import (ArmParameters, NodeDiagnostics, create_raw_subscriptio
 #: Topics other nodes publish that the recorder subscribes to.
 RECORDED_INPUTS = (topics.JOINT_STATES, topics.JOINT_TRAJECTORY, topics.KNOTS, topics.END,
                    topics.POSES, topics.POINT_MOTION, topics.MARKERS)
+
+
+def check_free_space(path: Path, min_free_mb: float) -> None:
+    """Refuse a bag whose disk has less than ``min_free_mb`` MB free: fail before recording."""
+    existing = path.parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    free_mb = shutil.disk_usage(existing).free / 1e6
+    if free_mb < min_free_mb:
+        raise BagError(f'only {free_mb:.1f} MB free for the bag {path} (min_free_mb is '
+                       f'{min_free_mb:g}); free some space or record elsewhere')
 
 
 class MetricsNode:
@@ -53,6 +65,10 @@ class MetricsNode:
             description='after /swing/end, seconds without a new sample before closing',
             read_only=True,
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)])).value
+        min_free_mb = node.declare_parameter('min_free_mb', 50.0, ParameterDescriptor(
+            description='refuse to record when the bag\'s disk has less free space (MB)',
+            read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)])).value
         node.declare_parameter('executor', 'single', ParameterDescriptor(
             description="'single' (SingleThreadedExecutor) or 'events' (EventsExecutor)",
             read_only=True))
@@ -67,9 +83,12 @@ class MetricsNode:
         if record:
             path = Path(bag_directory) if bag_directory else timestamped_bag_path()
             try:
+                check_free_space(check_bag_path(path), min_free_mb)
                 self.bag = SwingBagWriter(path).open()
             except SwingArmError as exc:
                 raise SystemExit(f'{node_name}: {exc}') from None
+            except OSError as exc:
+                raise SystemExit(f'{node_name}: cannot record to {path}: {exc.strerror}') from None
             node.get_logger().info(f'recording to {path}')
         self.metrics_publisher = create_topic_publisher(node, topics.METRICS)
         self.published = {topics.METRICS: 0}
@@ -107,11 +126,23 @@ class MetricsNode:
     def _now_ns(self) -> int:
         return self.node.get_clock().now().nanoseconds
 
+    def _record(self, topic: str, data: bytes) -> None:
+        """Write to the bag; a failing disk stops the recording with one clear error."""
+        if self.bag is None or self.bag.closed:
+            return
+        try:
+            self.bag.write(topic, self._now_ns(), data)
+        except OSError as exc:
+            self.node.get_logger().error(
+                f'recording to {self.bag.path} stopped after {sum(self.bag.counts.values())} '
+                f'messages: {exc.strerror or exc}')
+            self.diagnostics.event(f'recording failed: {exc.strerror or exc}')
+            self.close_bag()
+
     def _receiver(self, topic: str):
         def receive(data: bytes) -> None:
             self.received[topic] += 1
-            if self.bag is not None and not self.bag.closed:
-                self.bag.write(topic, self._now_ns(), data)
+            self._record(topic, data)
             if topic == self.input_topic:
                 self._on_joint_sample(data)
             elif topic == topics.POSES:
@@ -158,8 +189,7 @@ class MetricsNode:
         if not publish_while_running(self.node, self.metrics_publisher, data):
             return
         self.published[topics.METRICS] += 1
-        if self.bag is not None and not self.bag.closed:
-            self.bag.write(topics.METRICS, self._now_ns(), data)
+        self._record(topics.METRICS, data)
 
     def _on_end(self, data: bytes) -> None:
         self.expected_samples = messages.decode(topics.END, data).data
@@ -191,7 +221,12 @@ class MetricsNode:
 
     def close_bag(self) -> None:
         if self.bag is not None and not self.bag.closed:
-            self.bag.close()
+            try:
+                self.bag.close()
+            except OSError as exc:
+                self.node.get_logger().error(f'bag {self.bag.path} could not be finished: '
+                                             f'{exc.strerror or exc}')
+                return
             self.node.get_logger().info(f'bag closed: {self.bag.path}')
 
     def finish(self) -> None:
