@@ -41,9 +41,10 @@ def require_isolation() -> None:
                     f'{os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")}')
 
 
-def ros_env(tmp_path: Path) -> dict[str, str]:
+def ros_env(tmp_path: Path, *, check_isolation: bool = True) -> dict[str, str]:
     """A fresh ROS domain (no cross-talk with earlier tests' processes) and a log directory."""
-    require_isolation()
+    if check_isolation:
+        require_isolation()
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(next(_domains))
     env['ROS_LOG_DIR'] = str(tmp_path / 'ros_log')
