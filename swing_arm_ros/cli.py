@@ -91,6 +91,17 @@ def _cmd_pipeline(args: argparse.Namespace) -> int:
     return 0 if result.ok else 1
 
 
+def _cmd_recover(args: argparse.Namespace) -> int:
+    from .split_bag import recover_bag
+
+    result = recover_bag(args.bag)
+    print(f'{result.path}: indexed {len(result.files)} closed file(s), '
+          f'{result.message_count} messages')
+    for name in result.unfinished_parts:
+        print(f'  removed the unfinished part {name} (its messages were never written)')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='swing-arm', description='Turn a recorded swing into a ROS 2 arm-state stream.')
@@ -121,6 +132,12 @@ def build_parser() -> argparse.ArgumentParser:
     pipe.add_argument('--executor', choices=('single', 'events'), default='single',
                       help='rclpy executor of each node (default: SingleThreadedExecutor)')
     pipe.set_defaults(func=_cmd_pipeline)
+
+    recover = sub.add_parser('recover', help='make a bag a killed recorder left readable',
+                             description='Write metadata.yaml for a bag whose recorder was '
+                             'killed, from its closed files (like ros2 bag reindex).')
+    recover.add_argument('bag', type=Path, help='bag directory without metadata.yaml')
+    recover.set_defaults(func=_cmd_recover)
 
     add_report_parser(sub)
     return parser

@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from ros_processes import TestNode, kill_leftovers, ros_env, start, wait_for
+from ros_processes import BIN, TestNode, kill_leftovers, ros_env, start, wait_for
 from swing_arm_ros import messages, topics
 from swing_arm_ros.bag_reader import read_messages
 
@@ -153,3 +153,35 @@ def test_disk_filling_up_while_recording_stops_recording_with_a_clear_error(tmp_
     finally:
         kill_leftovers()
         subprocess.run(['umount', str(tiny)], check=True)
+
+
+def test_sigkill_of_the_recorder_loses_at_most_the_last_second(tmp_path):
+    env = ros_env(tmp_path)
+    bag = tmp_path / 'bag'
+    metrics, kinematics, trajectory = _chain(tmp_path, env, bag, playback_speed=0.05)
+    procs = (metrics, kinematics, trajectory)
+    wait_for(lambda: 'swing started' in trajectory.log(), 30, 'the start', procs)
+    time.sleep(3.2)
+    killed_at = time.time_ns()
+    metrics.popen.kill()
+    metrics.popen.wait()
+    for proc in (kinematics, trajectory):
+        assert proc.signal() == 0
+    assert not (bag / 'metadata.yaml').exists()
+    recover = subprocess.run([str(BIN / 'swing-arm'), 'recover', str(bag)], capture_output=True,
+                             text=True, check=False)
+    assert recover.returncode == 0, recover.stderr
+    assert 'closed file(s)' in recover.stdout
+    msgs = read_messages(bag)
+    stamps = np.array(sorted(messages.stamp_ns(m) for _, m in msgs[topics.JOINT_STATES]))
+    period_ns = 0.0035 / 0.05 * 1e9
+    # Nothing missing inside what was kept, and what was lost is at most the last second.
+    np.testing.assert_allclose(np.diff(stamps), period_ns, rtol=0.5)
+    lost_seconds = (killed_at - stamps[-1]) * 1e-9
+    print(f'SIGKILL: kept {len(stamps)} samples, lost the last {lost_seconds:.2f} s')
+    assert lost_seconds <= 1.0 + 0.2  # one split file plus delivery and scheduling slack
+    for topic in (topics.POSES, topics.METRICS, topics.KNOTS):
+        assert msgs[topic], topic
+    again = subprocess.run([str(BIN / 'swing-arm'), 'recover', str(bag)], capture_output=True,
+                           text=True, check=False)
+    assert again.returncode == 2 and 'nothing to recover' in again.stderr

@@ -6,7 +6,9 @@ With ``record`` on (the default) it writes every topic of the pipeline to a new 
 (MCAP, metadata version 9): the bytes its raw subscriptions receive as they are, and its own
 /swing/metrics bytes directly (no second trip through DDS). The bag is closed, complete, on
 SIGINT, SIGTERM, and when the swing has ended (/swing/end) and every sample it announced is
-in, or ``end_timeout`` s passed without a new one.
+in, or ``end_timeout`` s passed without a new one. It is written in files of
+``split_seconds`` (1 s) that are closed as it goes, so a SIGKILL loses at most the open one;
+``swing-arm recover BAG`` makes such a bag readable again.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 
 from .. import messages, topics
-from ..bag_writer import SwingBagWriter, check_bag_path, timestamped_bag_path
+from ..bag_writer import check_bag_path, timestamped_bag_path
+from ..split_bag import SplitBagWriter
 from ..errors import BagError, SwingArmError
 from ..streaming import InvalidSample, MetricsStep, StampGuard, StampJoin
 from .kinematics_node import INPUTS
@@ -65,6 +68,10 @@ class MetricsNode:
             description='after /swing/end, seconds without a new sample before closing',
             read_only=True,
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)])).value
+        split_seconds = node.declare_parameter('split_seconds', 1.0, ParameterDescriptor(
+            description='close the bag file and start a new one every this many seconds, so '
+            'a killed recorder loses at most that much (0: one file)', read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)])).value
         min_free_mb = node.declare_parameter('min_free_mb', 50.0, ParameterDescriptor(
             description='refuse to record when the bag\'s disk has less free space (MB)',
             read_only=True,
@@ -79,12 +86,12 @@ class MetricsNode:
         self.step = MetricsStep(ArmParameters(node, on_change=self._arm_changed).arm)
         self.join = StampJoin()
         self.stamps = {self.input_topic: StampGuard(), topics.POSES: StampGuard()}
-        self.bag: SwingBagWriter | None = None
+        self.bag: SplitBagWriter | None = None
         if record:
             path = Path(bag_directory) if bag_directory else timestamped_bag_path()
             try:
                 check_free_space(check_bag_path(path), min_free_mb)
-                self.bag = SwingBagWriter(path).open()
+                self.bag = SplitBagWriter(path, split_seconds=split_seconds).open()
             except SwingArmError as exc:
                 raise SystemExit(f'{node_name}: {exc}') from None
             except OSError as exc:

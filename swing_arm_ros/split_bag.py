@@ -1,0 +1,177 @@
+"""A bag written in short, closed files, so a killed recorder loses at most the last one.
+
+:class:`SplitBagWriter` records into one rosbag2 bag directory as ``ros2 bag record
+--max-bag-duration`` does: every ``split_seconds`` of log time the current file is closed
+(complete and indexed) and a new one begun. Each file is first written, as a bag of its own,
+into a hidden ``.part_<n>`` directory; once closed its storage file moves to
+``<bag>_<n>.<ext>`` and its metadata to ``.<bag>_<n>.metadata.yaml``. Closing the writer merges
+those into the bag's ``metadata.yaml``.
+
+If the recorder is killed (SIGKILL, power loss), the bag has no metadata.yaml and the open
+part is lost (rosbags keeps it in memory until it closes). :func:`recover_bag` (``swing-arm
+recover BAG``) builds metadata.yaml from the closed parts, like ``ros2 bag reindex``.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .bag_writer import SwingBagWriter, check_bag_path
+from .errors import BagError
+
+_SIDECAR = '.{name}_{index}.metadata.yaml'
+_PART = '.part_{index}'
+
+
+class SplitBagWriter:
+    """Like :class:`~.bag_writer.SwingBagWriter` (``write``, ``counts``, ``close``), but in
+    files of ``split_seconds`` of log time; ``split_seconds=0`` writes a single file."""
+
+    def __init__(self, path: Path | str, *, split_seconds: float = 1.0, **writer_options: Any):
+        self.path = check_bag_path(path)
+        self.path.mkdir()
+        self._split_ns = int(split_seconds * 1e9)
+        self._options = writer_options
+        self._part: SwingBagWriter | None = None
+        self._part_start = 0
+        self._parts = 0
+        self.counts: dict[str, int] = {}
+        self.closed = False
+
+    def open(self) -> SplitBagWriter:
+        self._begin_part()
+        return self
+
+    def _begin_part(self) -> None:
+        self._part = SwingBagWriter(self.path / _PART.format(index=self._parts),
+                                    **self._options).open()
+        if not self.counts:
+            self.counts = {topic: 0 for topic in self._part.counts}
+        self._part_start = None
+
+    def _end_part(self) -> None:
+        part, self._part = self._part, None
+        part.close()
+        index, name = self._parts, self.path.name
+        for produced in part.path.iterdir():
+            if produced.name == 'metadata.yaml':
+                produced.rename(self.path / _SIDECAR.format(name=name, index=index))
+            else:
+                produced.rename(self.path / f'{name}_{index}{produced.suffix}')
+        part.path.rmdir()
+        self._parts += 1
+
+    def write(self, topic: str, timestamp_ns: int, data: bytes | memoryview) -> None:
+        if self._part_start is None:
+            self._part_start = timestamp_ns
+        elif self._split_ns and timestamp_ns - self._part_start >= self._split_ns:
+            self._end_part()
+            self._begin_part()
+            self._part_start = timestamp_ns
+        self._part.write(topic, timestamp_ns, data)
+        self.counts[topic] += 1
+
+    def close(self) -> None:
+        """Close the open file and write metadata.yaml for all of them; safe to call twice."""
+        if self.closed:
+            return
+        self.closed = True
+        if self._part is not None:
+            self._end_part()
+        write_merged_metadata(self.path)
+
+    def __enter__(self) -> SplitBagWriter:
+        return self.open()
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """What :func:`recover_bag` found: closed files kept, unfinished parts removed."""
+
+    path: Path
+    files: list[str]
+    message_count: int
+    unfinished_parts: list[str]
+
+
+def _sidecars(path: Path) -> list[tuple[int, Path]]:
+    found = []
+    prefix = f'.{path.name}_'
+    for sidecar in path.glob(f'{prefix}*.metadata.yaml'):
+        index = sidecar.name[len(prefix):-len('.metadata.yaml')]
+        if index.isdigit():
+            found.append((int(index), sidecar))
+    return sorted(found)
+
+
+def write_merged_metadata(path: Path) -> int:
+    """metadata.yaml of a split bag from its files' sidecars, which it then removes.
+
+    Returns the number of messages. The merged file is what rosbag2 writes for a bag of
+    several files: every file with its own start, duration and count, topics with summed
+    counts.
+    """
+    sidecars = _sidecars(path)
+    if not sidecars:
+        raise BagError(f'{path}: no closed bag file to index')
+    infos = []
+    for index, sidecar in sidecars:
+        info = yaml.safe_load(sidecar.read_text())['rosbag2_bagfile_information']
+        files = sorted(p for p in path.glob(f'{path.name}_{index}.*')
+                       if not p.name.endswith('.yaml'))
+        if not files:
+            raise BagError(f'{path}: the file of {sidecar.name} is missing')
+        info['_file'] = files[0].name
+        infos.append(info)
+    merged = dict(infos[0])
+    merged.pop('_file')
+    starts = [i['starting_time']['nanoseconds_since_epoch'] for i in infos]
+    ends = [s + i['duration']['nanoseconds'] for s, i in zip(starts, infos)]
+    merged['starting_time'] = {'nanoseconds_since_epoch': min(starts)}
+    merged['duration'] = {'nanoseconds': max(ends) - min(starts)}
+    merged['message_count'] = sum(i['message_count'] for i in infos)
+    merged['relative_file_paths'] = [i['_file'] for i in infos]
+    merged['files'] = [{'path': i['_file'], 'starting_time': i['starting_time'],
+                        'duration': i['duration'], 'message_count': i['message_count']}
+                       for i in infos]
+    topics: dict[str, dict] = {}
+    for info in infos:
+        for entry in info['topics_with_message_count']:
+            name = entry['topic_metadata']['name']
+            if name in topics:
+                topics[name]['message_count'] += entry['message_count']
+            else:
+                topics[name] = {'message_count': entry['message_count'],
+                                'topic_metadata': entry['topic_metadata']}
+    merged['topics_with_message_count'] = list(topics.values())
+    text = yaml.safe_dump({'rosbag2_bagfile_information': merged}, sort_keys=True)
+    tmp = path / 'metadata.yaml.tmp'
+    tmp.write_text(text)
+    tmp.rename(path / 'metadata.yaml')
+    for _, sidecar in sidecars:
+        sidecar.unlink()
+    return merged['message_count']
+
+
+def recover_bag(path: Path | str) -> Recovery:
+    """Make a bag a killed :class:`SplitBagWriter` left readable again (``swing-arm recover``)."""
+    path = Path(path)
+    if not path.is_dir():
+        raise BagError(f'{path}: no such bag directory')
+    if (path / 'metadata.yaml').exists():
+        raise BagError(f'{path}: has a metadata.yaml already; nothing to recover')
+    unfinished = sorted(p.name for p in path.glob('.part_*') if p.is_dir())
+    for name in unfinished:
+        shutil.rmtree(path / name)
+    count = write_merged_metadata(path)
+    files = yaml.safe_load((path / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']['relative_file_paths']
+    return Recovery(path=path, files=files, message_count=count, unfinished_parts=unfinished)

@@ -1,0 +1,58 @@
+"""SplitBagWriter: closed files as it goes, one merged metadata.yaml, recovery after a kill."""
+
+from __future__ import annotations
+
+import pytest
+import yaml
+from rosbags.rosbag2 import Reader
+
+from swing_arm_ros import messages, topics
+from swing_arm_ros.errors import BagError
+from swing_arm_ros.split_bag import SplitBagWriter, recover_bag
+
+SECOND = 1_000_000_000
+
+
+def _write(writer, start_s, count, step_s=0.1):
+    for i in range(count):
+        t = int((start_s + i * step_s) * SECOND)
+        writer.write(topics.END, t, messages.end_of_swing(i))
+
+
+def test_split_files_merge_into_one_readable_bag(tmp_path):
+    path = tmp_path / 'bag'
+    with SplitBagWriter(path, split_seconds=1.0) as writer:
+        _write(writer, 0.0, 35)  # 3.5 s of messages: four files
+    info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['relative_file_paths'] == [f'bag_{i}.mcap' for i in range(4)]
+    assert [f['message_count'] for f in info['files']] == [10, 10, 10, 5]
+    assert info['message_count'] == 35 and info['version'] == 9
+    assert info['duration']['nanoseconds'] == int(3.4 * SECOND)
+    assert sorted(p.name for p in path.iterdir()) == ['bag_0.mcap', 'bag_1.mcap', 'bag_2.mcap',
+                                                      'bag_3.mcap', 'metadata.yaml']
+    with Reader(path) as reader:
+        values = [messages.decode(topics.END, raw).data for _, _, raw in reader.messages()]
+    assert values == list(range(35))
+    assert writer.counts[topics.END] == 35
+
+
+def test_recover_indexes_the_closed_files_of_a_killed_writer(tmp_path):
+    path = tmp_path / 'bag'
+    writer = SplitBagWriter(path, split_seconds=1.0).open()
+    _write(writer, 0.0, 25)  # two closed files and an open third, never closed: "killed"
+    result = recover_bag(path)
+    assert result.files == ['bag_0.mcap', 'bag_1.mcap'] and result.message_count == 20
+    assert result.unfinished_parts == ['.part_2']
+    with Reader(path) as reader:
+        assert reader.message_count == 20
+    with pytest.raises(BagError, match='nothing to recover'):
+        recover_bag(path)
+    with pytest.raises(BagError, match='no such bag directory'):
+        recover_bag(tmp_path / 'absent')
+
+
+def test_single_file_when_not_split(tmp_path):
+    with SplitBagWriter(tmp_path / 'one', split_seconds=0) as writer:
+        _write(writer, 0.0, 30)
+    info = yaml.safe_load((tmp_path / 'one' / 'metadata.yaml').read_text())
+    assert info['rosbag2_bagfile_information']['relative_file_paths'] == ['one_0.mcap']
