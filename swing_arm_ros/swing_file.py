@@ -43,6 +43,7 @@ class SwingData:
     times: np.ndarray
     angles_deg: np.ndarray
     source: str = ''
+    warnings: tuple[str, ...] = ()
 
     @property
     def angles_rad(self) -> np.ndarray:
@@ -89,19 +90,36 @@ def parse_swing(raw: bytes, *, source: Path | str = '<swing>') -> SwingData:
     if not rows:
         raise SwingFileError(source, 'is empty: expected a header line '
                              f'"{",".join(COLUMNS)}" and at least {MIN_SAMPLES} samples')
-    header_line, header = rows[0]
+    header_line, header = rows[0][0], [cell.strip() for cell in rows[0][1]]
     order = _column_order(header, header_line, source)
     samples = rows[1:]
     if len(samples) < MIN_SAMPLES:
         raise SwingFileError(source, f'has {len(samples)} sample(s); a cubic spline needs at '
                              f'least {MIN_SAMPLES}')
-    values = np.empty((len(samples), len(COLUMNS)))
-    for row_index, (line, cells) in enumerate(samples):
-        if len(cells) != len(COLUMNS):
-            raise SwingFileError(source, f'has {len(cells)} values, expected {len(COLUMNS)} '
-                                 f'({",".join(header)})', line=line)
+    lengths = {len(cells) for _, cells in samples}
+    if lengths != {len(COLUMNS)}:
+        line, cells = next((line, cells) for line, cells in samples if len(cells) != len(COLUMNS))
+        raise SwingFileError(source, f'has {len(cells)} values, expected {len(COLUMNS)} '
+                             f'({",".join(header)})', line=line)
+    try:  # fast path: every cell a number
+        parsed = np.array([cells for _, cells in samples], dtype=float)
+    except ValueError:
+        parsed = None
+    if parsed is None or not np.isfinite(parsed).all():
+        _raise_first_bad_cell(samples, order, source)
+    values = np.empty_like(parsed)
+    values[:, order] = parsed
+    _check_values(values, [line for line, _ in samples], source)
+    return SwingData(times=values[:, 0].copy(), angles_deg=values[:, 1:].copy(),
+                     source=str(source), warnings=_unit_warnings(values, source))
+
+
+def _raise_first_bad_cell(samples: list[tuple[int, list[str]]], order: list[int],
+                          source: Path | str) -> None:
+    """Find the first cell that is not a finite number and raise its SwingFileError."""
+    for line, cells in samples:
         for file_col, target in enumerate(order):
-            cell = cells[file_col]
+            cell = cells[file_col].strip()
             try:
                 value = float(cell)
             except ValueError:
@@ -110,10 +128,7 @@ def parse_swing(raw: bytes, *, source: Path | str = '<swing>') -> SwingData:
             if not math.isfinite(value):
                 raise SwingFileError(source, f'{cell!r} is not a finite number', line=line,
                                      column=COLUMNS[target])
-            values[row_index, target] = value
-    _check_values(values, [line for line, _ in samples], source)
-    return SwingData(times=values[:, 0].copy(), angles_deg=values[:, 1:].copy(),
-                     source=str(source))
+    raise AssertionError('unreachable: a bad cell was expected')  # pragma: no cover
 
 
 def write_swing(path: Path | str, swing: SwingData, *, comment: str = '') -> None:
@@ -127,17 +142,14 @@ def write_swing(path: Path | str, swing: SwingData, *, comment: str = '') -> Non
 
 def _data_rows(lines: list[str], source: Path | str) -> list[tuple[int, list[str]]]:
     """(line number, stripped cells) of every non-comment, non-blank line."""
-    rows = []
-    for number, text in enumerate(lines, start=1):
-        stripped = text.strip()
-        if not stripped or stripped.startswith('#'):
-            continue
-        try:
-            cells = next(csv.reader([stripped], skipinitialspace=True))
-        except csv.Error as exc:
-            raise SwingFileError(source, f'is not valid CSV: {exc}', line=number) from None
-        rows.append((number, [cell.strip() for cell in cells]))
-    return rows
+    kept = [(number, text.strip()) for number, text in enumerate(lines, start=1)]
+    kept = [(number, text) for number, text in kept if text and not text.startswith('#')]
+    try:
+        rows = list(csv.reader([text for _, text in kept], skipinitialspace=True))
+    except csv.Error as exc:
+        raise SwingFileError(source, f'is not valid CSV: {exc}') from None
+    # Cells keep trailing spaces: float() ignores them, and stripping a million rows is slow.
+    return [(number, cells) for (number, _), cells in zip(kept, rows)]
 
 
 def _column_order(header: list[str], line: int, source: Path | str) -> list[int]:
@@ -176,6 +188,15 @@ def _column_order(header: list[str], line: int, source: Path | str) -> list[int]
         raise SwingFileError(source, f'missing column(s) {",".join(missing)}; a swing file '
                              f'has the columns {",".join(COLUMNS)}', line=line)
     return order
+
+
+def _unit_warnings(values: np.ndarray, source: Path | str) -> tuple[str, ...]:
+    """Hints at a unit mix-up that cannot be told from an error for sure."""
+    angles = values[:, 1:]
+    if np.abs(angles).max() <= 2 * math.pi and np.ptp(angles, axis=0).max() > 0.05:
+        return (f'{source}: every angle is within +-{2 * math.pi:.2f}: if these are radians, '
+                'convert them to degrees (the columns say q*_deg)',)
+    return ()
 
 
 def _check_values(values: np.ndarray, lines: list[int], source: Path | str) -> None:

@@ -118,3 +118,33 @@ def test_cli_reports_bad_file_in_one_line_with_status_2(tmp_path):
 def test_shipped_file_has_units_in_its_header():
     text = FOREHAND_CSV.read_text(encoding='utf-8')
     assert 'degrees' in text and 'seconds' in text
+
+
+def test_radians_in_a_degrees_file_are_flagged(tmp_path):
+    rows = [f'{t},{q1:.4f},-0.61,0.35,-0.79,-0.70,-0.79' for t, q1 in
+            ((0, 0.70), (0.1, 0.73), (0.2, 0.79), (0.3, 0.87))]
+    path = tmp_path / 'radians.csv'
+    path.write_text('\n'.join([HEADER, *rows]) + '\n')
+    swing = load_swing(path)
+    assert len(swing.warnings) == 1 and 'if these are radians' in swing.warnings[0]
+    run = subprocess.run([sys.executable, '-m', 'swing_arm_ros.cli', 'simulate', str(path),
+                          '--bag', str(tmp_path / 'bag')], capture_output=True, text=True,
+                         check=False)
+    assert run.returncode == 0
+    assert run.stderr.startswith(f'swing-arm: warning: {path}: every angle is within +-6.28')
+    assert load_swing(FOREHAND_CSV).warnings == ()
+
+
+def test_a_million_rows_load_and_sample(tmp_path):
+    n = 1_000_000
+    t = np.arange(n) * 1e-4
+    q = np.stack([40 + 20 * np.sin(t * k) for k in range(1, 7)], axis=1)
+    path = tmp_path / 'long.csv'
+    np.savetxt(path, np.column_stack([t, q]), delimiter=',', fmt='%.6f', header=HEADER,
+               comments='')
+    swing = load_swing(path)
+    assert swing.angles_deg.shape == (n, 6)
+    np.testing.assert_allclose(swing.angles_deg[-1], q[-1], atol=1e-6)
+    from swing_arm_ros.trajectory import SplineTrajectory
+    spline = SplineTrajectory.from_swing(swing)
+    np.testing.assert_allclose(np.rad2deg(spline.positions(t[123456])), q[123456], atol=1e-6)

@@ -5,3 +5,25 @@ This file imports nothing from rclpy, so tools that only watch node processes ca
 
 #: Prefix of the one stdout line each node prints when it stops (read by swing-arm pipeline).
 STATS_PREFIX = 'swing_arm_ros.stats '
+
+#: Every parameter a node of the pipeline declares (a params file under /** gives each node
+#: all of them; a name outside this set is a typo and the nodes warn about it).
+PARAMETER_NAMES = frozenset({
+    # the arm (kinematics_node: lengths and shoulder_height; metrics_node: all)
+    'arm_file', 'upper_arm_length', 'lower_arm_length', 'hand_racket_length',
+    'shoulder_height', 'upper_arm_mass', 'lower_arm_mass', 'hand_racket_mass',
+    'upper_arm_com_fraction', 'lower_arm_com_fraction', 'hand_racket_com_fraction', 'gravity',
+    # trajectory_node
+    'swing_file', 'sample_period', 'playback_speed', 'loop', 'start_delay',
+    'wait_for_subscribers',
+    # kinematics_node and metrics_node
+    'input', 'executor',
+    'marker_link_color', 'marker_joint_color', 'marker_racket_color', 'marker_trail_color',
+    'marker_link_width', 'marker_joint_diameter', 'marker_racket_head_length',
+    'marker_racket_head_width', 'marker_racket_head_thickness', 'marker_trail_length',
+    'marker_every',
+    # metrics_node
+    'record', 'bag_directory', 'exit_at_end', 'end_timeout', 'split_seconds', 'min_free_mb',
+    # player_node
+    'bag', 'rate', 'start_offset', 'topics', 'remap',
+})

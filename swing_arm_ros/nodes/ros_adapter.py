@@ -7,11 +7,13 @@ import importlib
 import json
 import sys
 from dataclasses import fields
+from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -19,7 +21,21 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from ..arm_model import ArmModel, load_arm_model
 from ..errors import SwingArmError
 from ..topics import TOPIC_BY_NAME, TopicSpec
-from . import STATS_PREFIX
+from . import PARAMETER_NAMES, STATS_PREFIX
+
+#: Parameters every rclpy node has.
+_ROS_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
+
+
+def warn_unknown_parameters(node: Node) -> None:
+    """Warn about a parameter given to the node (params file, -p) that no node of ours has:
+    rclpy ignores undeclared overrides, so a typo would otherwise pass in silence."""
+    overrides = getattr(node, '_parameter_overrides', {})  # rclpy keeps no public view
+    for name in sorted(overrides):
+        if (name not in PARAMETER_NAMES and name not in _ROS_PARAMETERS
+                and not name.startswith('qos_overrides.')):
+            node.get_logger().warning(f'unknown parameter {name!r} ignored (a typo? the '
+                                      'parameters are listed in config/swing_arm.yaml)')
 
 
 def qos_profile(spec: TopicSpec) -> QoSProfile:
@@ -229,7 +245,13 @@ def run(make_nodes: Callable[[], Sequence[Any]], args: Sequence[str] | None = No
     parts: list[Any] = []
     status = 0
     try:
-        parts = list(make_nodes())
+        try:
+            parts = list(make_nodes())
+        except ParameterException as exc:
+            raise SystemExit(f'{Path(sys.argv[0]).name}: invalid parameter: '
+                             f'{" ".join(str(exc).split())}') from None
+        for part in parts:
+            warn_unknown_parameters(part.node)
         done = next((p.done for p in parts if getattr(p, 'done', None) is not None), None)
         executor = executor_name or parts[0].node.get_parameter_or(
             'executor', rclpy.Parameter('executor', value='single')).value

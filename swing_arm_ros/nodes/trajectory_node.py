@@ -59,6 +59,8 @@ class TrajectoryNode:
             swing = load_swing(Path(swing_file))
         except SwingArmError as exc:
             raise SystemExit(f'{node_name}: {exc}') from None
+        for warning in swing.warnings:
+            node.get_logger().warning(warning)
         self.trajectory = SplineTrajectory.from_swing(swing)
         self.sample_count = len(sample_times(self.trajectory.start, self.trajectory.end,
                                              self.sample_period))

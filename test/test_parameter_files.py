@@ -1,0 +1,55 @@
+"""Parameter files with wrong types, unknown keys and out-of-range values: one clear line."""
+
+from __future__ import annotations
+
+import pytest
+
+from conftest import REPO
+from ros_processes import ros_env, start, wait_for
+
+
+def _params_file(tmp_path, text):
+    path = tmp_path / 'params.yaml'
+    path.write_text(text)
+    return ('--ros-args', '--params-file', str(path))
+
+
+@pytest.mark.parametrize('executable, text, expected', [
+    ('kinematics_node', '/**:\n  ros__parameters:\n    upper_arm_length: long\n',
+     "kinematics_node: invalid parameter: Trying to set parameter 'upper_arm_length' to "
+     "'long' of type 'STRING', expecting type 'DOUBLE'"),
+    ('kinematics_node', '/**:\n  ros__parameters:\n    shoulder_height: 1000.0\n',
+     'kinematics_node: invalid parameter: Invalid parameter value (1000.0) for parameter. '
+     'Reason: Parameter shoulder_height out of range'),
+    ('metrics_node', '/**:\n  ros__parameters:\n    lower_arm_com_fraction: 1.5\n',
+     'out of range Min: 0.0, Max: 1.0, value: 1.5'),
+    ('trajectory_node', '/**:\n  ros__parameters:\n    sample_period: -0.1\n',
+     'Parameter sample_period out of range'),
+    ('trajectory_node', '/**:\n  ros__parameters:\n    loop: 3\n',
+     "Trying to set parameter 'loop' to '3' of type 'INTEGER', expecting type 'BOOL'"),
+    ('kinematics_node', '/**:\n  ros__parameters:\n    input: pose\n',
+     "kinematics_node: input must be one of joint_trajectory, joint_states, got 'pose'"),
+    ('kinematics_node', '/**:\n  ros__parameters:\n    marker_every: 0\n',
+     'kinematics_node: every must be at least 1, got 0'),
+])
+def test_bad_parameter_file_exits_2_with_one_line(tmp_path, executable, text, expected):
+    env = ros_env(tmp_path)
+    proc = start(executable, tmp_path, env, ros_args=_params_file(tmp_path, text))
+    assert proc.popen.wait(timeout=30) == 2
+    lines = [line for line in proc.log().splitlines() if line.strip()]
+    assert 'Traceback' not in proc.log()
+    assert expected in lines[-1], lines
+
+
+def test_unknown_key_is_warned_about_and_the_shipped_file_is_clean(tmp_path):
+    env = ros_env(tmp_path)
+    typo = start('kinematics_node', tmp_path, env, name='typo', ros_args=_params_file(
+        tmp_path, '/**:\n  ros__parameters:\n    upper_arm_lenght: 0.3\n'))
+    shipped = start('metrics_node', tmp_path, env, f'bag_directory:={tmp_path / "bag"}',
+                    name='shipped', ros_args=('--ros-args', '--params-file',
+                                              str(REPO / 'config' / 'swing_arm.yaml')))
+    wait_for(lambda: 'unknown parameter' in typo.log(), 20, 'the warning', (typo,))
+    wait_for(lambda: 'recording to' in shipped.log(), 20, 'the recorder', (shipped,))
+    assert "unknown parameter 'upper_arm_lenght' ignored" in typo.log()
+    assert typo.signal() == 0 and shipped.signal() == 0
+    assert 'unknown parameter' not in shipped.log()
