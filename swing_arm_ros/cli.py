@@ -48,6 +48,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from .swing_file import load_swing
 
     swing = load_swing(args.swing_csv or default_swing_path())
+    for warning in swing.warnings:
+        print(f'swing-arm: warning: {warning}', file=sys.stderr)
     arm = load_arm_model(args.arm) if args.arm else ArmModel()
     bag = args.bag or timestamped_bag_path(prefix='simulated')
     result = simulate(swing, bag, arm=arm, sample_period=args.sample_period)
