@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from . import messages
+from . import messages, topics
 from .arm_model import ArmModel
 from .kinematics import JOINT_NAMES, arm_kinematics
 from .markers import MarkerStyle, arm_markers
@@ -86,6 +86,13 @@ def sample_from_joint_state(message: Any) -> JointSample:
                        velocities=_joint_vector(message.velocity, len(names), order,
                                                 'velocity', optional=True),
                        accelerations=np.full(6, np.nan))
+
+
+#: The joint-sample inputs a node can read: topic and how its message becomes a JointSample.
+JOINT_INPUTS = {
+    'joint_trajectory': (topics.JOINT_TRAJECTORY, sample_from_trajectory),
+    'joint_states': (topics.JOINT_STATES, sample_from_joint_state),
+}
 
 
 class KinematicsStep:

@@ -18,38 +18,23 @@ from rclpy.node import Node
 
 from .. import messages, topics
 from ..markers import MarkerStyle
-from ..streaming import (InvalidSample, KinematicsStep, StampGuard, sample_from_joint_state,
-                         sample_from_trajectory)
+from ..streaming import InvalidSample, KinematicsStep, StampGuard
 from .ros_adapter import (ArmParameters, NodeDiagnostics, create_raw_subscription,
-                          create_topic_publisher, print_stats, publish_while_running, run)
-
-#: The inputs the node can read: topic and how to turn its message into a joint sample.
-INPUTS = {
-    'joint_trajectory': (topics.JOINT_TRAJECTORY, sample_from_trajectory),
-    'joint_states': (topics.JOINT_STATES, sample_from_joint_state),
-}
-
+                          create_topic_publisher, declare_executor, declare_joint_input,
+                          print_stats, publish_while_running, run)
 
 class KinematicsNode:
     """The ROS side of :class:`~swing_arm_ros.streaming.KinematicsStep`."""
 
     def __init__(self, *, node_name: str = 'kinematics_node') -> None:
         self.node = node = Node(node_name)
-        source = node.declare_parameter('input', 'joint_trajectory', ParameterDescriptor(
-            description="'joint_trajectory' (with accelerations) or 'joint_states'",
-            read_only=True)).value
-        node.declare_parameter('executor', 'single', ParameterDescriptor(
-            description="'single' (SingleThreadedExecutor) or 'events' (EventsExecutor)",
-            read_only=True))
-        if source not in INPUTS:
-            raise SystemExit(f'{node_name}: input must be one of {", ".join(INPUTS)}, '
-                             f'got {source!r}')
+        self.input_topic, self._to_sample = declare_joint_input(node)
+        declare_executor(node)
         self.step = KinematicsStep(ArmParameters(
             node, ('upper_arm_length', 'lower_arm_length', 'hand_racket_length',
                    'shoulder_height'), on_change=self._arm_changed).arm)
         self.step.set_style(self._declare_marker_style())
         node.add_on_set_parameters_callback(self._check_marker_style)
-        self.input_topic, self._to_sample = INPUTS[source]
         self.publishers = {t: create_topic_publisher(node, t)
                            for t in (topics.POSES, topics.POINT_MOTION, topics.MARKERS)}
         self.published = {t: 0 for t in self.publishers}

@@ -28,9 +28,9 @@ from ..bag_writer import check_bag_path, timestamped_bag_path
 from ..split_bag import SplitBagWriter
 from ..errors import BagError, SwingArmError
 from ..streaming import InvalidSample, MetricsStep, StampGuard, StampJoin
-from .kinematics_node import INPUTS
 from .ros_adapter import (ArmParameters, NodeDiagnostics, create_raw_subscription,
-                          create_topic_publisher, print_stats, publish_while_running, run)
+                          create_topic_publisher, declare_executor, declare_joint_input,
+                          print_stats, publish_while_running, run)
 
 #: Topics other nodes publish that the recorder subscribes to.
 RECORDED_INPUTS = (topics.JOINT_STATES, topics.JOINT_TRAJECTORY, topics.KNOTS, topics.END,
@@ -53,9 +53,7 @@ class MetricsNode:
 
     def __init__(self, *, node_name: str = 'metrics_node') -> None:
         self.node = node = Node(node_name)
-        source = node.declare_parameter('input', 'joint_trajectory', ParameterDescriptor(
-            description="'joint_trajectory' (with accelerations) or 'joint_states'",
-            read_only=True)).value
+        self.input_topic, self._to_sample = declare_joint_input(node)
         record = node.declare_parameter('record', True, ParameterDescriptor(
             description='record every pipeline topic to a bag', read_only=True)).value
         bag_directory = node.declare_parameter('bag_directory', '', ParameterDescriptor(
@@ -76,13 +74,7 @@ class MetricsNode:
             description='refuse to record when the bag\'s disk has less free space (MB)',
             read_only=True,
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)])).value
-        node.declare_parameter('executor', 'single', ParameterDescriptor(
-            description="'single' (SingleThreadedExecutor) or 'events' (EventsExecutor)",
-            read_only=True))
-        if source not in INPUTS:
-            raise SystemExit(f'{node_name}: input must be one of {", ".join(INPUTS)}, '
-                             f'got {source!r}')
-        self.input_topic, self._to_sample = INPUTS[source]
+        declare_executor(node)
         self.step = MetricsStep(ArmParameters(node, on_change=self._arm_changed).arm)
         self.join = StampJoin()
         self.stamps = {self.input_topic: StampGuard(), topics.POSES: StampGuard()}

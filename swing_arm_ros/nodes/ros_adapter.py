@@ -20,6 +20,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from ..arm_model import ArmModel, load_arm_model
 from ..errors import SwingArmError
+from ..streaming import JOINT_INPUTS
 from ..topics import TOPIC_BY_NAME, TopicSpec
 from . import PARAMETER_NAMES, STATS_PREFIX
 
@@ -78,6 +79,24 @@ def create_raw_subscription(node: Node, topic: str, callback: Callable[[bytes], 
     spec = TOPIC_BY_NAME[topic]
     return node.create_subscription(message_class(spec.msgtype), topic, callback,
                                     qos_profile(spec), raw=True)
+
+
+def declare_executor(node: Node) -> None:
+    """The read-only ``executor`` parameter :func:`run` spins the node with."""
+    node.declare_parameter('executor', 'single', ParameterDescriptor(
+        description="'single' (SingleThreadedExecutor) or 'events' (EventsExecutor)",
+        read_only=True))
+
+
+def declare_joint_input(node: Node) -> tuple[str, Callable[[Any], Any]]:
+    """The read-only ``input`` parameter: the topic of joint samples and its converter."""
+    source = node.declare_parameter('input', 'joint_trajectory', ParameterDescriptor(
+        description="'joint_trajectory' (with accelerations) or 'joint_states'",
+        read_only=True)).value
+    if source not in JOINT_INPUTS:
+        raise SystemExit(f'{node.get_name()}: input must be one of {", ".join(JOINT_INPUTS)}, '
+                         f'got {source!r}')
+    return JOINT_INPUTS[source]
 
 
 #: ArmModel's scalar fields that nodes expose as parameters (metres, kg, fractions, m/s^2).

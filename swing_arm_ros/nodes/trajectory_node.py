@@ -19,8 +19,8 @@ from ..cli import default_swing_path
 from ..errors import SwingArmError
 from ..swing_file import load_swing
 from ..trajectory import SplineTrajectory, sample_times
-from .ros_adapter import (NodeDiagnostics, create_topic_publisher, print_stats,
-                          publish_while_running, run)
+from .ros_adapter import (NodeDiagnostics, create_topic_publisher, declare_executor,
+                          print_stats, publish_while_running, run)
 
 _SAMPLE_TOPICS = (topics.JOINT_TRAJECTORY, topics.JOINT_STATES)
 
@@ -52,9 +52,7 @@ class TrajectoryNode:
             'wait_for_subscribers', False, ParameterDescriptor(
                 description='start only when /joint_states, /swing/joint_trajectory, '
                 '/arm/poses and /arm/point_motion all have subscribers', read_only=True)).value
-        node.declare_parameter('executor', 'single', ParameterDescriptor(
-            description="'single' (SingleThreadedExecutor) or 'events' (EventsExecutor)",
-            read_only=True))
+        declare_executor(node)
         try:
             swing = load_swing(Path(swing_file))
         except SwingArmError as exc:
