@@ -29,6 +29,7 @@ setup(
             'kinematics_node = swing_arm_ros.nodes.kinematics_node:main',
             'metrics_node = swing_arm_ros.nodes.metrics_node:main',
             'swing_arm_nodes = swing_arm_ros.nodes.all_nodes:main',
+            'player_node = swing_arm_ros.nodes.player_node:main',
         ],
     },
 )

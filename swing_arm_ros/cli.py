@@ -11,6 +11,8 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from .bag_tools import add_export_parser, add_info_parser, add_play_parser
+from .bag_writer import add_bag_format_arguments
 from .errors import SwingArmError
 from .report import add_report_parser
 
@@ -42,7 +44,7 @@ def _positive_float(text: str) -> float:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .arm_model import ArmModel, load_arm_model
-    from .bag_writer import timestamped_bag_path
+    from .bag_writer import bag_format_options, timestamped_bag_path
     from .simulate import simulate
     from .summary import format_counts, format_swing
     from .swing_file import load_swing
@@ -52,7 +54,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(f'swing-arm: warning: {warning}', file=sys.stderr)
     arm = load_arm_model(args.arm) if args.arm else ArmModel()
     bag = args.bag or timestamped_bag_path(prefix='simulated')
-    result = simulate(swing, bag, arm=arm, sample_period=args.sample_period)
+    result = simulate(swing, bag, arm=arm, sample_period=args.sample_period,
+                      bag_options=bag_format_options(args))
     lines = [f'swing: {swing.source} ({len(swing)} samples, {swing.duration:.4f} s)']
     lines += format_counts('messages written per topic:', result.counts)
     swing_out = result.swing
@@ -67,7 +70,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_pipeline(args: argparse.Namespace) -> int:
     from .bag_writer import timestamped_bag_path
     from .pipeline import run_pipeline
-    from .summary import format_counts, format_swing
+    from .summary import format_swing
 
     swing_csv = args.swing_csv or default_swing_path()
     bag = args.bag or timestamped_bag_path()
@@ -118,6 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--sample-period', type=_positive_float, default=0.0035, metavar='S',
                      help='seconds of swing time between samples (default 0.0035)')
     sim.add_argument('--arm', type=Path, metavar='ARM_YAML', help='arm parameters (YAML)')
+    add_bag_format_arguments(sim)
     sim.set_defaults(func=_cmd_simulate)
 
     pipe = sub.add_parser('pipeline', help='run the live ROS 2 pipeline on a swing, recording a bag',
@@ -142,6 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
     recover.set_defaults(func=_cmd_recover)
 
     add_report_parser(sub)
+    add_play_parser(sub)
+    add_info_parser(sub)
+    add_export_parser(sub)
     return parser
 
 

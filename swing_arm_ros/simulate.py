@@ -40,8 +40,12 @@ class Simulation:
 def simulate(swing: SwingData, bag_path: Path, *, arm: ArmModel | None = None,
              sample_period: float = DEFAULT_SAMPLE_PERIOD,
              start_ns: int | None = None,
-             marker_style: MarkerStyle | None = None) -> Simulation:
-    """Sample ``swing`` every ``sample_period`` s of swing time and write every topic to a bag."""
+             marker_style: MarkerStyle | None = None,
+             bag_options: dict | None = None) -> Simulation:
+    """Sample ``swing`` every ``sample_period`` s of swing time and write every topic to a bag.
+
+    ``bag_options`` go to :class:`~.bag_writer.SwingBagWriter` (storage, version, compression).
+    """
     arm = arm or ArmModel()
     style = marker_style or MarkerStyle()
     started = time.perf_counter()
@@ -55,7 +59,7 @@ def simulate(swing: SwingData, bag_path: Path, *, arm: ArmModel | None = None,
     stamps = start_ns + np.round((times - times[0]) * 1e9).astype(np.int64)
     names = metric_names(arm)
     joints, kin = sampled.joints, sampled.kinematics
-    with SwingBagWriter(bag_path) as bag:
+    with SwingBagWriter(bag_path, **(bag_options or {})) as bag:
         knot_q = trajectory.knot_angles
         bag.write(topics.KNOTS, start_ns, messages.knots(
             start_ns, trajectory.knot_times, knot_q, trajectory.velocities(trajectory.knot_times),

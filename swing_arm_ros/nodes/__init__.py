@@ -25,5 +25,5 @@ PARAMETER_NAMES = frozenset({
     # metrics_node
     'record', 'bag_directory', 'exit_at_end', 'end_timeout', 'split_seconds', 'min_free_mb',
     # player_node
-    'bag', 'rate', 'start_offset', 'topics', 'remap',
+    'bag', 'rate', 'start_offset', 'topics', 'verify',
 })

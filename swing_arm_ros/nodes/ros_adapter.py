@@ -48,9 +48,13 @@ def qos_profile(spec: TopicSpec) -> QoSProfile:
 
 
 def message_class(msgtype: str) -> type:
-    """The rclpy message class of 'pkg/msg/Name'."""
-    package, _, name = msgtype.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
+    """The rclpy class of 'pkg/msg/Name', and also of the 'pkg/srv/Name_Event' and
+    'pkg/action/Name_FeedbackMessage' types ``ros2 bag record`` stores for service
+    introspection and actions; ImportError/AttributeError/ValueError when it is not here."""
+    package, kind, name = msgtype.split('/')
+    if kind not in ('msg', 'srv', 'action'):
+        raise ValueError(f'not a ROS 2 interface type: {msgtype}')
+    return getattr(importlib.import_module(f'{package}.{kind}'), name)
 
 
 def create_topic_publisher(node: Node, topic: str):

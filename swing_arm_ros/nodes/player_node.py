@@ -1,0 +1,262 @@
+"""player_node: a rosbag2 bag played back onto its topics with the recorded timing.
+
+Plays any rosbag2 bag (MCAP or sqlite3; ours or one made by ``ros2 bag record``): each
+topic gets a publisher of the recorded type with the QoS the bag's offered_qos_profiles
+give (reliability, durability, history depth; latched topics are replayed latched), and
+every message goes out as the raw CDR bytes the bag holds, ``rate`` times as fast as it was
+recorded. The schedule (what, when) is :class:`~swing_arm_ros.bag_reader.BagPlayback`;
+this node only publishes it from a steady-clock timer that is re-armed for the next
+message (no sleeps, no polling).
+
+Parameters: ``bag`` (the bag directory, or its .mcap/.db3 file), ``rate`` (1.0), ``loop``,
+``start_offset`` (s into the bag), ``topics`` (string array; empty: all),
+``wait_for_subscribers`` (start once every played topic has a subscriber), ``start_delay``
+(s before the first message), ``exit_at_end`` (true: stop after the last message, once
+subscribers acknowledged it), ``verify`` (true: read a bag of up to 256 MiB through once
+before playing, so that a damaged one is refused before its first message). Play under other
+topic names with ROS remapping: ``--ros-args -r /joint_states:=/replay/joint_states``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any, Sequence
+
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
+                       ReliabilityPolicy)
+from rclpy.task import Future
+
+from ..bag_reader import BagPlayback, PlaybackEvent
+from ..errors import SwingArmError
+from .ros_adapter import (declare_executor, message_class, print_stats, publish_while_running,
+                          run)
+
+#: Seconds the node waits, when it stops, for subscribers to acknowledge what it published.
+ACK_TIMEOUT = 3.0
+#: Durations at or above this many seconds are rmw's "infinite" (Foxy's markers included).
+_INFINITE_S = 0x7FFFFFFF
+
+
+def _duration(qos_time: Any) -> Duration | None:
+    """A finite, non-zero recorded QoS duration, else None (keep the default: infinite)."""
+    sec, nsec = int(qos_time.sec), int(qos_time.nsec)
+    if (sec == 0 and nsec == 0) or sec >= _INFINITE_S:
+        return None
+    return Duration(seconds=sec, nanoseconds=nsec)
+
+
+def qos_from_bag(qos: Any) -> QoSProfile:
+    """The rclpy QoS to offer for a recorded profile (rosbags Qos), or the default for None.
+
+    Reliability, durability, history and depth as recorded (a recorded keep-last depth of 0
+    becomes 10); finite deadline, lifespan and liveliness lease too, so that subscribers that
+    request them still match; liveliness automatic unless it was manual-by-topic.
+    """
+    if qos is None:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+    keep_all = qos.history.name == 'KEEP_ALL'
+    profile = QoSProfile(
+        history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST,
+        depth=max(int(qos.depth), 1) if qos.depth else 10,
+        reliability=(ReliabilityPolicy.BEST_EFFORT if qos.reliability.name == 'BEST_EFFORT'
+                     else ReliabilityPolicy.RELIABLE),
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if qos.durability.name == 'TRANSIENT_LOCAL'
+                    else DurabilityPolicy.VOLATILE),
+        liveliness=(LivelinessPolicy.MANUAL_BY_TOPIC if qos.liveliness.name == 'MANUAL_BY_TOPIC'
+                    else LivelinessPolicy.AUTOMATIC))
+    for name in ('deadline', 'lifespan', 'liveliness_lease_duration'):
+        value = _duration(getattr(qos, name))
+        if value is not None:
+            setattr(profile, name, value)
+    return profile
+
+
+def _descriptor(description: str, **kwargs: Any) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=True, **kwargs)
+
+
+class PlayerNode:
+    """The ROS side of :class:`~swing_arm_ros.bag_reader.BagPlayback`.
+
+    ``overrides`` (name: value) set parameters from Python (``swing-arm play``) with their
+    proper types, ahead of any given on the command line.
+    """
+
+    def __init__(self, *, node_name: str = 'player_node',
+                 overrides: dict[str, Any] | None = None) -> None:
+        self.node = node = Node(node_name, parameter_overrides=[
+            Parameter(name, value=value) for name, value in (overrides or {}).items()])
+        seconds = [FloatingPointRange(from_value=0.0, to_value=1e9)]
+        bag = node.declare_parameter('bag', '', _descriptor(
+            'the rosbag2 bag to play: its directory, or its .mcap/.db3 file')).value
+        rate = node.declare_parameter('rate', 1.0, _descriptor(
+            'playback speed: 2.0 plays twice as fast as recorded',
+            floating_point_range=[FloatingPointRange(from_value=1e-3, to_value=1e3)])).value
+        loop = node.declare_parameter('loop', False, _descriptor(
+            'play the bag again from the start after its end')).value
+        start_offset = node.declare_parameter('start_offset', 0.0, _descriptor(
+            'seconds into the bag to start at', floating_point_range=seconds)).value
+        selected = node.declare_parameter('topics', Parameter.Type.STRING_ARRAY, _descriptor(
+            'topics to play (unset or empty: every topic of the bag)')).value
+        self.wait_for_subscribers = node.declare_parameter(
+            'wait_for_subscribers', False, _descriptor(
+                'start only once every played topic has a subscriber')).value
+        self._start_delay = node.declare_parameter('start_delay', 0.0, _descriptor(
+            'seconds to wait before the first message', floating_point_range=seconds)).value
+        exit_at_end = node.declare_parameter('exit_at_end', True, _descriptor(
+            'stop the node after the last message (never with loop)')).value
+        verify = node.declare_parameter('verify', True, _descriptor(
+            'read the bag through once before playing it (bags up to 256 MiB), so that a '
+            'damaged bag is refused before its first message')).value
+        declare_executor(node)
+        if not bag:
+            raise SystemExit(f'{node_name}: no bag given (parameter bag:=DIR)')
+        try:
+            self.playback = BagPlayback(bag, rate=rate, start_offset=start_offset,
+                                        topics=list(selected or ()) or None, loop=loop,
+                                        verify=verify)
+        except SwingArmError as exc:
+            raise SystemExit(f'{node_name}: {exc}') from None
+        logger = node.get_logger()
+        for warning in self.playback.warnings:
+            logger.warning(warning)
+        self.publishers: dict[str, Any] = {}
+        for topic in self.playback.played.values():
+            try:
+                msg_class = message_class(topic.msgtype)
+            except (ImportError, AttributeError, ValueError):
+                logger.warning(f'{topic.name}: no Python message package for {topic.msgtype} '
+                               'here; not played')
+                continue
+            self.publishers[topic.name] = node.create_publisher(msg_class, topic.name,
+                                                                qos_from_bag(topic.qos))
+        if not self.publishers:
+            raise SystemExit(f'{node_name}: {bag}: none of its topics can be published here')
+        #: Messages published, by the topic name they went out on (after remapping).
+        self.published = {pub.topic_name: 0 for pub in self.publishers.values()}
+        self.remapped = {name: pub.topic_name for name, pub in self.publishers.items()
+                         if pub.topic_name != name}
+        #: Passes over the bag that published something (1 without loop).
+        self.loops = 0
+        self.done = Future() if exit_at_end and not loop else None
+        self._events = self.playback.events()
+        self._next: PlaybackEvent | None = None
+        self._t0_ns = 0
+        self._first_ns: int | None = None
+        self._last_ns: int | None = None
+        self._finished = False
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = None
+        for name, out in self.remapped.items():
+            logger.info(f'{name} plays on {out}')
+        logger.info(f'{bag}: playing {len(self.publishers)} topic(s) at {rate}x'
+                    f'{", looping" if loop else ""}'
+                    f'{f", from {start_offset} s" if start_offset else ""}')
+        self._waiter = node.create_timer(0.05, self._maybe_start, clock=self._steady)
+
+    # -- starting
+
+    def _ready(self) -> bool:
+        return (not self.wait_for_subscribers
+                or all(p.get_subscription_count() > 0 for p in self.publishers.values()))
+
+    def _drop_waiter(self) -> None:
+        self._waiter.cancel()
+        self.node.destroy_timer(self._waiter)
+        self._waiter = None
+
+    def _maybe_start(self) -> None:
+        if not self._ready():
+            return
+        self._drop_waiter()
+        if self._start_delay > 0:
+            self._waiter = self.node.create_timer(self._start_delay, self._start,
+                                                  clock=self._steady)
+        else:
+            self._start()
+
+    def _start(self) -> None:
+        if self._waiter is not None:
+            self._drop_waiter()
+        self._next = self._pull()
+        self._t0_ns = time.monotonic_ns()
+        self._timer = self.node.create_timer(1e-6, self._play, clock=self._steady)
+        self.node.get_logger().info('playback started')
+
+    # -- playing
+
+    def _pull(self) -> PlaybackEvent | None:
+        try:
+            return next(self._events, None)
+        except SwingArmError as exc:
+            raise SystemExit(f'{self.node.get_name()}: {exc}') from None
+
+    def _play(self) -> None:
+        """Publish every message that is due, then re-arm the timer for the next one."""
+        while self._next is not None:
+            now_s = (time.monotonic_ns() - self._t0_ns) * 1e-9
+            event = self._next
+            if event.offset_s > now_s:
+                self._timer.timer_period_ns = max(int((event.offset_s - now_s) * 1e9), 1000)
+                self._timer.reset()
+                return
+            publisher = self.publishers.get(event.topic)
+            if publisher is not None:
+                if not publish_while_running(self.node, publisher, event.data):
+                    return
+                self.published[publisher.topic_name] += 1
+                self._last_ns = time.monotonic_ns()
+                if self._first_ns is None:
+                    self._first_ns = self._last_ns
+                self.loops = event.loop_index + 1
+            self._next = self._pull()
+        self._end_of_bag()
+
+    def _end_of_bag(self) -> None:
+        self._timer.cancel()
+        self.node.destroy_timer(self._timer)
+        self._timer = None
+        self._finished = True
+        self.node.get_logger().info(
+            f'playback finished: {sum(self.published.values())} messages in '
+            f'{self.wall_seconds:.3f} s')
+        if self.done is not None:
+            self.done.set_result(True)
+
+    @property
+    def wall_seconds(self) -> float:
+        """Wall seconds from the first message published to the last."""
+        if self._first_ns is None or self._last_ns is None:
+            return 0.0
+        return (self._last_ns - self._first_ns) * 1e-9
+
+    def finish(self) -> None:
+        self._events.close()
+        deadline = time.monotonic() + ACK_TIMEOUT
+        for publisher in self.publishers.values():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not self.node.context.ok():
+                break
+            try:
+                publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
+            except Exception:  # noqa: BLE001 - the context went down under us (a signal)
+                break
+        print_stats(self.node.get_name(), published=self.published, remapped=self.remapped,
+                    loops=self.loops, finished=self._finished,
+                    wall_seconds=round(self.wall_seconds, 6), bag=str(self.playback.path))
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    return run(lambda: [PlayerNode()], args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,459 @@
+"""Bag playback: the schedule (no ROS), then player_node feeding real node processes.
+
+The ROS tests run inside test/isolated.sh's private network namespace (see ros_processes):
+the shipped sample bag is played into a fresh kinematics_node + metrics_node chain, which
+records a second bag; the recomputed poses and metrics must equal the recorded ones.
+"""
+
+from __future__ import annotations
+
+import shutil
+import signal
+import time
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.rosbag2 import Reader
+
+from conftest import REPO
+from ros_processes import ros_env, start, wait_for
+from swing_arm_ros import messages, topics
+from swing_arm_ros.bag_reader import (BagPlayback, CorruptBagError, effective_qos,
+                                      read_messages)
+from swing_arm_ros.bag_writer import SwingBagWriter
+from swing_arm_ros.errors import BagError
+
+SAMPLE = REPO / 'bags' / 'sample_forehand'
+#: What kinematics_node + metrics_node need to recompute everything (q, qd, qdd per sample),
+#: the end of the swing for metrics_node to close its bag, and the knots for the record.
+CHAIN_INPUTS = (topics.JOINT_TRAJECTORY, topics.END, topics.KNOTS)
+CHAIN_OUTPUTS = (topics.POSES, topics.POINT_MOTION, topics.METRICS)
+#: Rate 2.0 must play the sample in half its recorded span (0.35 s) to within this (s): the
+#: player timer's wake-up jitter plus one delivery to a subscriber at either end.
+RATE_TOLERANCE_S = 0.015
+
+
+def _log_times(bag, topic):
+    with Reader(bag) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        return np.array([t for _, t, _ in reader.messages(connections=conns)], dtype=np.int64)
+
+
+def _raw(bag, topic):
+    with Reader(bag) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        return [bytes(raw) for _, _, raw in reader.messages(connections=conns)]
+
+
+def _sample_bag(tmp_path, name='small', *, with_knots_at=0, samples=5, period_ns=10_000_000,
+                **options):
+    """A small bag of the pipeline's shape: knots, ``samples`` joint states, the end."""
+    path = tmp_path / name
+    with SwingBagWriter(path, **options) as bag:
+        bag.write(topics.KNOTS, with_knots_at, messages.knots(
+            with_knots_at, np.array([0.0, 1.0]), np.zeros((2, 6)), np.zeros((2, 6)),
+            np.zeros((2, 6))))
+        for i in range(samples):
+            stamp = 1_000_000_000 + i * period_ns
+            bag.write(topics.JOINT_STATES, stamp, messages.joint_state(
+                stamp, np.full(6, float(i)), np.zeros(6)))
+        bag.write(topics.END, 1_000_000_000 + samples * period_ns,
+                  messages.end_of_swing(samples))
+    return path
+
+
+# --------------------------------------------------------------------------- the schedule
+
+
+def test_schedule_keeps_the_recorded_spacing_divided_by_the_rate(tmp_path):
+    bag = _sample_bag(tmp_path, with_knots_at=1_000_000_000)
+    one = list(BagPlayback(bag).events())
+    two = list(BagPlayback(bag, rate=2.0).events())
+    assert [e.topic for e in one] == [topics.KNOTS] + [topics.JOINT_STATES] * 5 + [topics.END]
+    assert [e.offset_s for e in one] == pytest.approx([0, 0, .01, .02, .03, .04, .05], abs=1e-12)
+    assert [e.offset_s for e in two] == pytest.approx([o.offset_s / 2 for o in one], abs=1e-12)
+    assert [e.data for e in two] == [e.data for e in one]
+    stored = _raw(bag, topics.JOINT_STATES)
+    assert [e.data for e in one if e.topic == topics.JOINT_STATES] == stored  # bytes as stored
+
+
+def test_start_offset_skips_ahead_but_replays_the_latched_knots_first(tmp_path):
+    bag = _sample_bag(tmp_path)  # knots at t = 0, samples from 1 s on
+    events = list(BagPlayback(bag, start_offset=1.02).events())
+    assert [e.topic for e in events] == [topics.KNOTS] + [topics.JOINT_STATES] * 3 + [
+        topics.END]
+    assert events[0].offset_s == 0 and events[1].offset_s == pytest.approx(0.0, abs=1e-12)
+    assert events[-1].offset_s == pytest.approx(0.03, abs=1e-12)
+    with pytest.raises(BagError, match='past the bag'):
+        BagPlayback(bag, start_offset=5.0)
+
+
+def test_topic_selection_warns_about_what_the_bag_lacks(tmp_path):
+    bag = _sample_bag(tmp_path)
+    playback = BagPlayback(bag, topics=[topics.END, '/not/recorded'])
+    assert list(playback.played) == [topics.END]
+    assert playback.warnings == [f'{bag}: has no /not/recorded; playing the other topics']
+    assert [e.topic for e in playback.events()] == [topics.END]
+    with pytest.raises(BagError, match='has none of the topics'):
+        BagPlayback(bag, topics=['/a', '/b'])
+    # A bag recorded without some of the pipeline's topics plays what it has.
+    only_states = tmp_path / 'states_only'
+    with SwingBagWriter(only_states, topics=(topics.TOPIC_BY_NAME[topics.JOINT_STATES],)) as w:
+        w.write(topics.JOINT_STATES, 7, messages.joint_state(7, np.zeros(6), np.zeros(6)))
+    playback = BagPlayback(only_states, topics=list(CHAIN_INPUTS) + [topics.JOINT_STATES])
+    assert list(playback.played) == [topics.JOINT_STATES]
+    assert 'has no /swing/joint_trajectory, /swing/end, /swing/knots' in playback.warnings[0]
+
+
+def test_loop_replays_the_bag_each_loop_as_long_as_its_span(tmp_path):
+    bag = _sample_bag(tmp_path, with_knots_at=1_000_000_000)
+    playback = BagPlayback(bag, rate=0.5, loop=True)
+    assert playback.loop_seconds == pytest.approx(0.1)
+    events = playback.events()
+    first_three = [next(events) for _ in range(3 * 7)]
+    events.close()
+    assert [e.loop_index for e in first_three] == [0] * 7 + [1] * 7 + [2] * 7
+    offsets = np.array([e.offset_s for e in first_three]).reshape(3, 7)
+    np.testing.assert_allclose(offsets[1] - offsets[0], 0.1, atol=1e-12)
+    np.testing.assert_allclose(offsets[2] - offsets[0], 0.2, atol=1e-12)
+
+
+def test_latched_topics_and_qos_come_from_the_bag(tmp_path):
+    playback = BagPlayback(SAMPLE)
+    assert playback.played[topics.KNOTS].latched and playback.played[topics.END].latched
+    assert not playback.played[topics.POSES].latched
+    assert playback.played[topics.POSES].qos.depth == topics.SAMPLE_DEPTH
+    knots = playback.played[topics.KNOTS].qos
+    assert effective_qos([knots, knots]) == knots
+    assert effective_qos([knots, playback.played[topics.POSES].qos]) is None  # offers differ
+    assert effective_qos([]) is None
+    # sqlite3 and metadata version 8 (QoS as a YAML string of integers) play the same.
+    old = _sample_bag(tmp_path, 'old', storage='sqlite3', version=8)
+    legacy = BagPlayback(old)
+    assert legacy.played[topics.KNOTS].latched and not legacy.played[topics.JOINT_STATES].latched
+    assert [e.data for e in legacy.events()] == [e.data for e in BagPlayback(
+        _sample_bag(tmp_path, 'new')).events()]
+
+
+def test_qos_offered_by_the_player_matches_the_recording():
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+
+    from swing_arm_ros.nodes.player_node import qos_from_bag
+
+    playback = BagPlayback(SAMPLE)
+    latched = qos_from_bag(playback.played[topics.KNOTS].qos)
+    assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert latched.reliability == ReliabilityPolicy.RELIABLE and latched.depth == 1
+    sample = qos_from_bag(playback.played[topics.POSES].qos)
+    assert sample.durability == DurabilityPolicy.VOLATILE and sample.depth == 1000
+    assert sample.history == HistoryPolicy.KEEP_LAST
+    default = qos_from_bag(None)
+    assert default.depth == 10 and default.reliability == ReliabilityPolicy.RELIABLE
+
+
+def test_recorded_types_resolve_to_rclpy_classes():
+    from sensor_msgs.msg import JointState
+    from std_srvs.srv import Empty_Event
+
+    from swing_arm_ros.nodes.ros_adapter import message_class as bag_message_class
+
+    assert bag_message_class('sensor_msgs/msg/JointState') is JointState
+    assert bag_message_class('std_srvs/srv/Empty_Event') is Empty_Event  # service events
+    for unknown in ('racket_msgs/msg/Hit', 'sensor_msgs/msg/NoSuchType', 'pkg/Name'):
+        with pytest.raises((ImportError, AttributeError, ValueError)):
+            bag_message_class(unknown)
+
+
+def _truncated(tmp_path):
+    bag = tmp_path / 'truncated'
+    shutil.copytree(SAMPLE, bag)
+    storage = bag / 'sample_forehand.mcap'
+    storage.write_bytes(storage.read_bytes()[:storage.stat().st_size // 2])
+    return bag
+
+
+def _damaged(tmp_path):
+    bag = tmp_path / 'damaged'
+    shutil.copytree(SAMPLE, bag)
+    storage = bag / 'sample_forehand.mcap'
+    data = bytearray(storage.read_bytes())
+    data[2000:6000] = bytes(4000)
+    storage.write_bytes(bytes(data))
+    return bag
+
+
+def test_corrupt_bags_are_refused_before_playing(tmp_path):
+    truncated, damaged = _truncated(tmp_path), _damaged(tmp_path)
+    with pytest.raises(BagError, match=str(truncated)):
+        BagPlayback(truncated)
+    with pytest.raises(CorruptBagError, match=f'{damaged}: damaged bag'):
+        BagPlayback(damaged)
+    unverified = BagPlayback(damaged, verify=False)  # found when playback reaches it
+    with pytest.raises(CorruptBagError, match=str(damaged)):
+        list(unverified.events())
+    with pytest.raises(BagError, match='rate'):
+        BagPlayback(SAMPLE, rate=0.0)
+
+
+# --------------------------------------------------------------------------- ROS processes
+
+
+def _play_into_chain(tmp_path, name, player_executable, *player_args, ros_args=(),
+                     chain_params=()):
+    """kinematics_node + metrics_node (recording a new bag), fed by a player process."""
+    env = ros_env(tmp_path)
+    bag = tmp_path / f'{name}_bag'
+    metrics = start('metrics_node', tmp_path, env, f'bag_directory:={bag}', 'exit_at_end:=true',
+                    *chain_params, name=f'{name}_metrics')
+    kinematics = start('kinematics_node', tmp_path, env, *chain_params,
+                       name=f'{name}_kinematics')
+    player = start(player_executable, tmp_path, env, *player_args, name=f'{name}_player',
+                   ros_args=ros_args)
+    procs = (metrics, kinematics, player)
+    wait_for(lambda: metrics.popen.poll() is not None, 40, 'metrics_node to close its bag',
+             procs[1:])
+    assert metrics.popen.returncode == 0, metrics.log()
+    assert player.popen.wait(timeout=20) == 0, player.log()
+    assert kinematics.signal() == 0, kinematics.log()
+    return bag, player
+
+
+def _topics_param():
+    return f'topics:=[{", ".join(CHAIN_INPUTS)}]'
+
+
+@pytest.fixture(scope='module')
+def chain_rate_1(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp('chain1')
+    return _play_into_chain(tmp_path, 'rate1', 'player_node', f'bag:={SAMPLE}', _topics_param(),
+                            'wait_for_subscribers:=true', 'start_delay:=0.5')
+
+
+def _by_stamp(items):
+    return {messages.stamp_ns(m): m for _, m in items}
+
+
+def test_replayed_trajectory_recomputes_the_recorded_poses_and_metrics(chain_rate_1):
+    bag, player = chain_rate_1
+    stats = player.stats()
+    assert stats['finished'] and stats['loops'] == 1
+    original = read_messages(SAMPLE)
+    replayed = read_messages(bag)
+    assert {t: len(replayed[t]) for t in CHAIN_INPUTS + CHAIN_OUTPUTS} == {
+        t: len(original[t]) for t in CHAIN_INPUTS + CHAIN_OUTPUTS}
+    assert stats['published'] == {t: len(original[t]) for t in CHAIN_INPUTS}
+    for topic in CHAIN_INPUTS:  # the player sent the stored bytes, unchanged
+        assert sorted(_raw(bag, topic)) == sorted(_raw(SAMPLE, topic)), topic
+    want, got = _by_stamp(original[topics.POSES]), _by_stamp(replayed[topics.POSES])
+    assert sorted(got) == sorted(want)
+    for stamp in want:
+        np.testing.assert_allclose(messages.pose_positions(got[stamp]),
+                                   messages.pose_positions(want[stamp]), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(messages.pose_quaternions(got[stamp]),
+                                   messages.pose_quaternions(want[stamp]), rtol=0, atol=1e-12)
+    for topic in (topics.POINT_MOTION, topics.METRICS):
+        want, got = _by_stamp(original[topic]), _by_stamp(replayed[topic])
+        assert sorted(got) == sorted(want), topic
+        for stamp in want:
+            assert list(got[stamp].name) == list(want[stamp].name)
+            np.testing.assert_allclose(got[stamp].position, want[stamp].position,
+                                       rtol=1e-12, atol=1e-12, err_msg=topic)
+
+
+def test_replayed_joint_states_alone_recompute_poses_speeds_and_stress(tmp_path):
+    """The typical use: only /joint_states (no accelerations) into a chain reading them."""
+    bag, _ = _play_into_chain(
+        tmp_path, 'states', 'player_node', f'bag:={SAMPLE}',
+        f'topics:=[{topics.JOINT_STATES}, {topics.END}]', 'wait_for_subscribers:=true',
+        'start_delay:=0.5', chain_params=('input:=joint_states',))
+    original, replayed = read_messages(SAMPLE), read_messages(bag)
+    want, got = _by_stamp(original[topics.POSES]), _by_stamp(replayed[topics.POSES])
+    assert sorted(got) == sorted(want) and len(got) == 101
+    for stamp in want:
+        np.testing.assert_allclose(messages.pose_positions(got[stamp]),
+                                   messages.pose_positions(want[stamp]), rtol=0, atol=1e-12)
+    want, got = _by_stamp(original[topics.POINT_MOTION]), _by_stamp(replayed[topics.POINT_MOTION])
+    speeds = [i for i, n in enumerate(next(iter(want.values())).name) if n.endswith('_speed')]
+    for stamp in want:
+        np.testing.assert_allclose(got[stamp].position[speeds], want[stamp].position[speeds],
+                                   rtol=1e-12, atol=1e-12)
+    want, got = _by_stamp(original[topics.METRICS]), _by_stamp(replayed[topics.METRICS])
+    names = list(next(iter(want.values())).name)
+    without_accelerations = [i for i, n in enumerate(names) if not n.startswith('nonsmooth')]
+    for stamp in want:
+        np.testing.assert_allclose(got[stamp].position[without_accelerations],
+                                   want[stamp].position[without_accelerations],
+                                   rtol=1e-12, atol=1e-12)
+
+
+def test_rate_two_halves_the_wall_time(chain_rate_1, tmp_path):
+    """``swing-arm play --rate 2``: the 101 samples arrive in half the span they were recorded
+    over. Arrival times are taken by a subscriber that does nothing else (this process), so
+    that they measure the player, not a busy receiver; the slope of arrival against recorded
+    time must be 0.5, the span half the recorded one, each within the stated tolerance."""
+    from std_msgs.msg import UInt32
+    from trajectory_msgs.msg import JointTrajectory
+
+    env = ros_env(tmp_path)
+    selection = (topics.JOINT_TRAJECTORY, topics.END)
+    listener = _Listener(env)
+    arrivals: list[int] = []
+    try:
+        listener.node.create_subscription(
+            JointTrajectory, topics.JOINT_TRAJECTORY,
+            lambda _: arrivals.append(time.monotonic_ns()), listener.qos(1000), raw=True)
+        ends = listener.collect(UInt32, topics.END)  # the player waits for both subscribers
+        player = start('swing-arm', tmp_path, env, name='rate2_player', ros_args=(
+            'play', str(SAMPLE), '--rate', '2.0', '--topics', *selection,
+            '--wait-for-subscribers', '--start-delay', '0.3'))
+        listener.spin_until(lambda: len(arrivals) == 101 and ends, 30, '101 samples', player)
+    finally:
+        listener.close()
+    assert player.popen.wait(timeout=20) == 0, player.log()
+    recorded = (_log_times(SAMPLE, topics.JOINT_TRAJECTORY) - _log_times(
+        SAMPLE, topics.JOINT_TRAJECTORY)[0]) * 1e-9
+    arrived = (np.array(arrivals) - arrivals[0]) * 1e-9
+    slope = np.polyfit(recorded, arrived, 1)[0]
+    assert slope == pytest.approx(0.5, abs=0.01)
+    assert arrived[-1] == pytest.approx(recorded[-1] / 2, abs=RATE_TOLERANCE_S)
+    # The players' own clocks (first to last message published) say the same, at 2x and 1x.
+    events = list(BagPlayback(SAMPLE, topics=selection).events())
+    assert player.stats()['wall_seconds'] == pytest.approx(
+        (events[-1].offset_s - events[0].offset_s) / 2, abs=RATE_TOLERANCE_S)
+    whole = (BagPlayback(SAMPLE).end_ns - BagPlayback(SAMPLE).start_ns) * 1e-9
+    assert chain_rate_1[1].stats()['wall_seconds'] == pytest.approx(whole,
+                                                                    abs=RATE_TOLERANCE_S)
+    print(f'recorded span {recorded[-1]:.4f} s; at 2.0x it arrived in {arrived[-1]:.4f} s '
+          f'(slope {slope:.4f})')
+
+
+class _Listener:
+    """An rclpy node of this test process in the test's ROS domain."""
+
+    def __init__(self, env):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=int(env['ROS_DOMAIN_ID']))
+        self.node = rclpy.create_node('player_test_listener', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    @staticmethod
+    def qos(depth=100, latched=False):
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+        return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
+                                      else DurabilityPolicy.VOLATILE))
+
+    def collect(self, msg_class, topic, *, latched=False):
+        received = []
+        self.node.create_subscription(msg_class, topic, received.append,
+                                      self.qos(latched=latched))
+        return received
+
+    def spin_until(self, condition, timeout, what, proc):
+        deadline = time.monotonic() + timeout
+        while not condition():
+            assert proc.popen.poll() is None, f'{proc.name} exited:\n{proc.log()}'
+            assert time.monotonic() < deadline, f'timed out waiting for {what}:\n{proc.log()}'
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+
+def test_loop_remap_latched_qos_and_a_missing_topic(tmp_path):
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from std_msgs.msg import UInt32
+    from trajectory_msgs.msg import JointTrajectory
+
+    env = ros_env(tmp_path)
+    player = start('player_node', tmp_path, env, f'bag:={SAMPLE}', 'loop:=true', 'rate:=4.0',
+                   f'topics:=[{topics.KNOTS}, {topics.END}, /not/in/the/bag]',
+                   ros_args=('--ros-args', '-r', f'{topics.END}:=/replay/end'))
+    listener = _Listener(env)
+    try:
+        ends = listener.collect(UInt32, '/replay/end')
+        listener.spin_until(lambda: len(ends) >= 3, 30, 'three loops of /replay/end', player)
+        assert {m.data for m in ends} == {101}
+        knots = listener.collect(JointTrajectory, topics.KNOTS, latched=True)  # a late joiner
+        listener.spin_until(lambda: knots, 10, 'the latched knots', player)
+        assert len(knots[0].points) == 18
+        node = listener.node
+        listener.spin_until(lambda: node.get_publishers_info_by_topic(topics.KNOTS), 10,
+                            'the player\'s /swing/knots publisher', player)
+        (info,) = node.get_publishers_info_by_topic(topics.KNOTS)
+        assert info.node_name == 'player_node'
+        assert info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        assert info.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+        meta = yaml.safe_load((SAMPLE / 'metadata.yaml').read_text())
+        (recorded,) = [t['topic_metadata'] for t in
+                       meta['rosbag2_bagfile_information']['topics_with_message_count']
+                       if t['topic_metadata']['name'] == topics.KNOTS]
+        # rclpy's own type hash of the publisher's type is the one the bag records.
+        assert str(info.topic_type_hash) == recorded['type_description_hash']
+        assert not node.get_publishers_info_by_topic(topics.END)  # remapped away
+        (end_info,) = node.get_publishers_info_by_topic('/replay/end')
+        assert end_info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    finally:
+        listener.close()
+    assert player.signal(signal.SIGINT) == 0, player.log()
+    stats = player.stats()
+    assert stats['loops'] >= 3 and not stats['finished']
+    assert stats['remapped'] == {topics.END: '/replay/end'}
+    assert f'{SAMPLE}: has no /not/in/the/bag; playing the other topics' in player.log()
+
+
+def _one_line_error(proc, path):
+    assert proc.popen.wait(timeout=20) == 2, proc.log()
+    log = proc.log()
+    assert 'Traceback' not in log, log
+    lines = [line for line in log.splitlines() if line.strip()]
+    assert len(lines) == 1 and str(path) in lines[0], log
+    return lines[0]
+
+
+def _foreign_bag(tmp_path):
+    """A bag of one topic whose type (defined in the bag) has no Python package here."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    store.register(get_types_from_msg('float64 speed\n', 'racket_msgs/msg/Hit'))
+    path = tmp_path / 'foreign'
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection('/racket/hit', 'racket_msgs/msg/Hit', typestore=store)
+        writer.write(conn, 5, bytes(store.serialize_cdr(
+            store.types['racket_msgs/msg/Hit'](speed=1.0), 'racket_msgs/msg/Hit')))
+    return path
+
+
+def test_corrupt_or_truncated_bag_is_one_line_naming_it(tmp_path):
+    env = ros_env(tmp_path)
+    truncated, damaged, foreign = _truncated(tmp_path), _damaged(tmp_path), _foreign_bag(tmp_path)
+    runs = [start('player_node', tmp_path, env, f'bag:={truncated}', name='truncated'),
+            start('player_node', tmp_path, env, f'bag:={damaged}', name='damaged'),
+            start('player_node', tmp_path, env, f'bag:={damaged}', 'verify:=false',
+                  name='damaged_unverified'),
+            start('swing-arm', tmp_path, env, name='cli_damaged',
+                  ros_args=('play', str(damaged))),
+            start('player_node', tmp_path, env, f'bag:={foreign}', name='foreign')]
+    assert 'cannot be read as a rosbag2 bag' in _one_line_error(runs[0], truncated)
+    assert 'damaged bag' in _one_line_error(runs[1], damaged)
+    # Unverified, the damage shows when playback reaches it: still one line, status 2.
+    assert runs[2].popen.wait(timeout=20) == 2
+    assert 'Traceback' not in runs[2].log()
+    assert f'player_node: {damaged}: damaged bag' in runs[2].log()
+    assert _one_line_error(runs[3], damaged).startswith(f'swing-arm: error: {damaged}')
+    # Nothing it can publish (no Python package for the type): a warning, then one error line.
+    assert runs[4].popen.wait(timeout=20) == 2
+    assert 'no Python message package for racket_msgs/msg/Hit' in runs[4].log()
+    assert f'player_node: {foreign}: none of its topics can be published' in runs[4].log()
+    assert 'Traceback' not in runs[4].log()
