@@ -20,5 +20,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	test/isolated.sh $(BIN)/python -m pytest -q $(PYTEST_ARGS)
 
+# swing-arm bench (a few minutes; BENCH_ARGS=--quick for under one), live runs isolated as tests are.
+bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt -c constraints.txt
+	test/isolated.sh $(BIN)/swing-arm bench $(BENCH_ARGS)
+
 clean-venv:
 	rm -rf $(VENV)

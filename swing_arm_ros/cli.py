@@ -13,6 +13,7 @@ from typing import Sequence
 
 from .bag_tools import add_export_parser, add_info_parser, add_play_parser
 from .bag_writer import add_bag_format_arguments
+from .benchmark import add_bench_parser
 from .errors import SwingArmError
 from .report import add_report_parser
 
@@ -146,6 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
     recover.set_defaults(func=_cmd_recover)
 
     add_report_parser(sub)
+    add_bench_parser(sub)
     add_play_parser(sub)
     add_info_parser(sub)
     add_export_parser(sub)

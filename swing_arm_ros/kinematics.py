@@ -17,11 +17,22 @@ Velocities and accelerations of the points (Figure 8) are exact: the joints' spl
 are propagated through the chain with the rigid-body recursion (omega_i = omega_{i-1} +
 qdot_i z_{i-1}, v_i = v_{i-1} + omega_i x r_i, and its time derivative), which equals J(q) qdot
 and J(q) qddot + Jdot(q, qdot) qdot, not a finite difference.
+
+How it is fast (``swing-arm bench`` measures it): vectors are kept as three separate
+components ("structure of arrays"), so each step of the recursion is a few numpy operations
+on contiguous (N,) arrays, and Table 1's exact quarter turns of alpha are swaps of axes, not
+products. A single posture (the live nodes' N = 1) runs the same code on Python floats,
+which costs microseconds instead of hundreds of numpy calls on one-element arrays, and
+gives the same bits as a batch. :func:`joint_point_positions` is the closed form for when
+only the points are needed; :func:`rotation_to_quaternion` is Shepperd's method in numpy.
+There is no Python loop over samples anywhere.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -67,26 +78,162 @@ class ArmKinematics:
     rotations: np.ndarray
     velocities: np.ndarray | None = None
     accelerations: np.ndarray | None = None
+    #: For N = 1 only: the four rotations as Python floats, so that :meth:`quaternions`
+    #: skips numpy's per-call overhead (the live nodes' case).
+    _scalar_rotations: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def speeds(self) -> np.ndarray:
         """|v| of each point (N, 4), m/s."""
-        return np.linalg.norm(self.velocities, axis=-1)
+        return _norm(self.velocities)
 
     @property
     def acceleration_magnitudes(self) -> np.ndarray:
         """|a| of each point (N, 4), m/s^2."""
-        return np.linalg.norm(self.accelerations, axis=-1)
+        return _norm(self.accelerations)
 
     def quaternions(self) -> np.ndarray:
         """Each point's orientation as a unit quaternion (N, 4, 4), (x, y, z, w) as ROS orders."""
+        if self._scalar_rotations is not None:
+            return np.array([_quaternion_scalar(*r) for r in self._scalar_rotations]
+                            ).reshape(1, len(self._scalar_rotations), 4)
         return rotation_to_quaternion(self.rotations)
+
+
+def _norm(vectors: np.ndarray) -> np.ndarray:
+    """|v| over the last axis; the same sum as ``np.linalg.norm(v, axis=-1)``, less overhead."""
+    return np.sqrt(np.add.reduce(vectors * vectors, axis=-1))
 
 
 def _exact_cos_sin(deg: float) -> tuple[float, float]:
     """cos and sin of a constant angle; exactly 0 or +-1 at multiples of 90 deg."""
     rad = np.deg2rad(deg)
     return float(np.round(np.cos(rad), 15)) + 0.0, float(np.round(np.sin(rad), 15)) + 0.0
+
+
+def _as_batch(values: np.ndarray) -> np.ndarray:
+    return np.atleast_2d(np.asarray(values, dtype=float))
+
+
+# Vectors below are 3-tuples of components ("structure of arrays"): each component is either
+# an (N,) array (a batch) or a Python float (N = 1, or a constant such as the world axes).
+# The same arithmetic serves both, so a single posture costs Python float operations instead
+# of numpy calls on one-element arrays, and a batch costs one numpy call per component.
+
+def _cross(a: tuple, b: tuple) -> tuple:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _add(a: tuple, b: tuple) -> tuple:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _scaled(k, a: tuple) -> tuple:
+    return (k * a[0], k * a[1], k * a[2])
+
+
+def _combination(j, a: tuple, k, b: tuple) -> tuple:
+    """j a + k b."""
+    return (j * a[0] + k * b[0], j * a[1] + k * b[1], j * a[2] + k * b[2])
+
+
+def _negated(a: tuple) -> tuple:
+    return (-a[0], -a[1], -a[2])
+
+
+@functools.lru_cache(maxsize=64)
+def _row_constants(table: tuple, l1: float, l2: float,
+                   l3: float) -> tuple[tuple, tuple[int, ...], np.ndarray]:
+    """``table`` prepared for :func:`_chain`: its rows as (joint, theta offset rad, cos/sin of
+    theta if constant, d, a, cos/sin alpha), the joint of each joint row, their offsets.
+
+    Cached: a live node calls the chain once per sample with the same table and arm.
+    """
+    lengths = {'l1': l1, 'l2': l2, 'l3': l3, 0: 0.0}
+    rows = []
+    for joint, offset_deg, d_name, alpha_deg, a_name in table:
+        rows.append((joint, float(np.deg2rad(offset_deg)),
+                     _exact_cos_sin(offset_deg) if joint is None else None,
+                     float(lengths[d_name]), float(lengths[a_name]), _exact_cos_sin(alpha_deg)))
+    joint_rows = [(joint, offset) for joint, offset, *_ in rows if joint is not None]
+    return tuple(rows), tuple(j for j, _ in joint_rows), np.array([o for _, o in joint_rows])
+
+
+def _chain(rows: tuple, cos_theta, sin_theta, qd, qdd, shoulder_height: float):
+    """The rigid-body recursion of the module docstring over the rows of a DH table.
+
+    ``cos_theta``/``sin_theta`` hold, per joint row in order, the cosine and sine of that
+    row's theta; ``qd``/``qdd`` (or None) the joints' rates, indexed by joint. Returns, per
+    frame 0..len(rows), its axes (x, y, z), origin, and origin velocity/acceleration (or None).
+    """
+    x, y, z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
+    p = (0.0, 0.0, shoulder_height)
+    zero = (0.0, 0.0, 0.0)
+    with_vel, with_acc = qd is not None, qdd is not None
+    omega = omega_dot = v = acc = zero
+    axes, origins = [(x, y, z)], [p]
+    vels, accs = [v], [acc]
+    k = 0
+    for joint, _, constant, d, a, (ca, sa) in rows:
+        if joint is None:
+            ct, st = constant
+        else:
+            ct, st = cos_theta[k], sin_theta[k]
+            k += 1
+        # T = Rz(theta) Tz(d) Tx(a) Rx(alpha) (eq. 1), applied to the frame's column vectors.
+        x_new = _combination(ct, x, st, y)
+        y_rz = (ct * y[0] - st * x[0], ct * y[1] - st * x[1], ct * y[2] - st * x[2])
+        if joint is not None and with_vel:
+            rate = qd[joint]
+            omega_prev = omega
+            omega = _add(omega, _scaled(rate, z))
+            if with_acc:
+                omega_dot = _add(_add(omega_dot, _scaled(qdd[joint], z)),
+                                 _scaled(rate, _cross(omega_prev, z)))
+        if a or d:
+            r = (_scaled(a, x_new) if not d else _scaled(d, z) if not a
+                 else _combination(a, x_new, d, z))
+            p = _add(p, r)
+            if with_vel:
+                w_r = _cross(omega, r)
+                v = _add(v, w_r)
+                if with_acc:
+                    acc = _add(_add(acc, _cross(omega_dot, r)), _cross(omega, w_r))
+        # Rx(alpha): the exact quarter turns of Table 1 are swaps, not products.
+        if sa == 0.0 and ca == 1.0:
+            y_new, z_new = y_rz, z
+        elif ca == 0.0 and sa == 1.0:
+            y_new, z_new = z, _negated(y_rz)
+        elif ca == 0.0 and sa == -1.0:
+            y_new, z_new = _negated(z), y_rz
+        else:
+            y_new, z_new = _combination(ca, y_rz, sa, z), _combination(ca, z, -sa, y_rz)
+        x, y, z = x_new, y_new, z_new
+        axes.append((x, y, z))
+        origins.append(p)
+        vels.append(v)
+        accs.append(acc)
+    return axes, origins, (vels if with_vel else None), (accs if with_acc else None)
+
+
+#: Frames whose origins are the joint points (shoulder, elbow, wrist, racket centre).
+ORIGIN_FRAMES = (0, 3, 5, 7)
+
+
+def _pack(items: list, n: int, scalar: bool, shape: tuple) -> np.ndarray:
+    """Components (floats or (N,) arrays), flattened in C order of ``shape``, as (N, *shape)."""
+    if scalar:
+        return np.array(items, dtype=float).reshape(1, *shape)
+    out = np.empty((n, len(items)))
+    for column, item in enumerate(items):
+        out[:, column] = item
+    return out.reshape(n, *shape)
+
+
+def _rotation_items(axes: tuple) -> list:
+    """A frame's rotation matrix, row-major, from its axes (the matrix's columns)."""
+    x, y, z = axes
+    return [x[0], y[0], z[0], x[1], y[1], z[1], x[2], y[2], z[2]]
 
 
 def arm_kinematics(positions: np.ndarray, arm: ArmModel, *, velocities: np.ndarray | None = None,
@@ -96,87 +243,149 @@ def arm_kinematics(positions: np.ndarray, arm: ArmModel, *, velocities: np.ndarr
 
     With ``velocities`` (rad/s), also the points' velocities; with ``accelerations`` as well
     (rad/s^2), their accelerations. A (6,) input gives N = 1.
+
+    Vectorized over N (no loop over samples); a single posture takes a path of Python float
+    arithmetic through the same code, with the same result.
     """
-    q = np.atleast_2d(np.asarray(positions, dtype=float))
+    q = _as_batch(positions)
     n = q.shape[0]
-    lengths = {'l1': arm.upper_arm_length, 'l2': arm.lower_arm_length,
-               'l3': arm.hand_racket_length, 0: 0.0}
-    with_vel = velocities is not None
-    with_acc = with_vel and accelerations is not None
-    if with_vel:
-        qd = np.atleast_2d(np.asarray(velocities, dtype=float))
-    if with_acc:
-        qdd = np.atleast_2d(np.asarray(accelerations, dtype=float))
-
-    # The frame as three column vectors (N, 3) and its origin; frame 0 is the world's axes.
-    x = np.zeros((n, 3))
-    y = np.zeros((n, 3))
-    z = np.zeros((n, 3))
-    x[:, 0] = y[:, 1] = z[:, 2] = 1.0
-    p = np.zeros((n, 3))
-    p[:, 2] = arm.shoulder_height
-    if with_vel:
-        omega = np.zeros((n, 3))
-        v = np.zeros((n, 3))
-    if with_acc:
-        omega_dot = np.zeros((n, 3))
-        acc = np.zeros((n, 3))
-
-    frame_rot = [np.stack([x, y, z], axis=-1)]
-    frame_pos = [p]
-    frame_vel = [v] if with_vel else []
-    frame_acc = [acc] if with_acc else []
-    for joint, offset_deg, d_name, alpha_deg, a_name in table:
-        d, a = lengths[d_name], lengths[a_name]
-        ca, sa = _exact_cos_sin(alpha_deg)
-        if joint is None:
-            ct, st = _exact_cos_sin(offset_deg)
-        else:
-            theta = q[:, joint] + np.deg2rad(offset_deg)
-            ct, st = np.cos(theta)[:, None], np.sin(theta)[:, None]
-        # T = Rz(theta) Tz(d) Tx(a) Rx(alpha) (eq. 1), applied to the column vectors.
-        x_new = ct * x + st * y
-        y_rz = ct * y - st * x
-        r = a * x_new + d * z if (a or d) else None
-        if joint is not None and with_vel:
-            z_axis = z
-            omega_prev = omega
-            omega = omega + qd[:, joint, None] * z_axis
-            if with_acc:
-                omega_dot = (omega_dot + qdd[:, joint, None] * z_axis
-                             + qd[:, joint, None] * np.cross(omega_prev, z_axis))
-        if r is not None:
-            p = p + r
-            if with_vel:
-                w_r = np.cross(omega, r)
-                v = v + w_r
-                if with_acc:
-                    acc = acc + np.cross(omega_dot, r) + np.cross(omega, w_r)
-        x, y, z = x_new, ca * y_rz + sa * z, ca * z - sa * y_rz
-        frame_rot.append(np.stack([x, y, z], axis=-1))
-        frame_pos.append(p)
-        if with_vel:
-            frame_vel.append(v)
-        if with_acc:
-            frame_acc.append(acc)
-
-    origin_frames = (0, 3, 5, 7)
+    scalar = n == 1
+    rows, joints, offsets = _row_constants(table, float(arm.upper_arm_length),
+                                           float(arm.lower_arm_length),
+                                           float(arm.hand_racket_length))
+    joints = list(joints)
+    qd = qdd = None
+    if scalar:
+        theta = q[0, joints] + offsets
+        cos_theta, sin_theta = np.cos(theta).tolist(), np.sin(theta).tolist()
+        if velocities is not None:
+            qd = _as_batch(velocities)[0].tolist()
+            if accelerations is not None:
+                qdd = _as_batch(accelerations)[0].tolist()
+    else:
+        theta = q.T[joints] + offsets[:, None]  # (rows, N), each row contiguous
+        cos_theta, sin_theta = np.cos(theta), np.sin(theta)
+        if velocities is not None:
+            qd = np.ascontiguousarray(_as_batch(velocities).T)
+            if accelerations is not None:
+                qdd = np.ascontiguousarray(_as_batch(accelerations).T)
+    axes, origins, vels, accs = _chain(rows, cos_theta, sin_theta, qd, qdd,
+                                       float(arm.shoulder_height))
+    rotation_items = [_rotation_items(axes[f]) for f in POINT_FRAMES]
     return ArmKinematics(
-        positions=np.stack([frame_pos[i] for i in origin_frames], axis=1),
-        rotations=np.stack([frame_rot[i] for i in POINT_FRAMES], axis=1),
-        velocities=np.stack([frame_vel[i] for i in origin_frames], axis=1) if with_vel else None,
-        accelerations=(np.stack([frame_acc[i] for i in origin_frames], axis=1)
-                       if with_acc else None),
+        positions=_pack([c for f in ORIGIN_FRAMES for c in origins[f]], n, scalar, (4, 3)),
+        rotations=_pack([c for items in rotation_items for c in items], n, scalar, (4, 3, 3)),
+        velocities=(_pack([c for f in ORIGIN_FRAMES for c in vels[f]], n, scalar, (4, 3))
+                    if vels is not None else None),
+        accelerations=(_pack([c for f in ORIGIN_FRAMES for c in accs[f]], n, scalar, (4, 3))
+                       if accs is not None else None),
+        _scalar_rotations=tuple(tuple(items) for items in rotation_items) if scalar else None,
     )
 
 
-def rotation_to_quaternion(rotations: np.ndarray) -> np.ndarray:
-    """Unit quaternions (..., 4), (x, y, z, w) with w >= 0, of rotation matrices (..., 3, 3)."""
-    from scipy.spatial.transform import Rotation
+def joint_point_positions(positions: np.ndarray, arm: ArmModel) -> np.ndarray:
+    """Only the joint points (N, 4, 3) of joint angles (N, 6) or (6,), radians (eqs. 4a-4d).
 
-    shape = rotations.shape[:-2]
-    quat = Rotation.from_matrix(rotations.reshape(-1, 3, 3)).as_quat(canonical=True)
+    The closed form of :data:`DH_TABLE`'s product (the paper's eqs. 4b and 4c for elbow and
+    wrist, and the racket centre one link further), without the frames' rotations: the
+    fastest way to the points, e.g. for the metrics (eqs. 8-9). Equal to
+    ``arm_kinematics(positions, arm).positions`` to rounding.
+    """
+    q = _as_batch(positions)
+    n = q.shape[0]
+    scalar = n == 1
+    if scalar:
+        cos_q, sin_q = np.cos(q[0]).tolist(), np.sin(q[0]).tolist()
+    else:
+        qt = q.T
+        cos_q, sin_q = np.cos(qt), np.sin(qt)
+    return _pack(_closed_form_points(cos_q, sin_q, float(arm.upper_arm_length),
+                                     float(arm.lower_arm_length), float(arm.hand_racket_length),
+                                     float(arm.shoulder_height)), n, scalar, (4, 3))
+
+
+def _closed_form_points(cos_q, sin_q, l1: float, l2: float, l3: float, h: float) -> list:
+    """The four points' 12 coordinates from cos/sin of q1..q6 (floats or (N,) arrays)."""
+    c1, c2, c3, c4, c5, c6 = cos_q
+    s1, s2, s3, s4, s5, s6 = sin_q
+    c23 = c2 * c3 - s2 * s3
+    s23 = s2 * c3 + c2 * s3
+    # The racket's direction (frame 7's x axis) is A x4 + B y4 + C z4, with frame 4's axes
+    # x4 = (c23, c1 s23, s1 s23), y4 = (0, -s1, c1), z4 = (s23, -c1 c23, -s1 c23).
+    c6s5 = c6 * s5
+    a_coef = c6s5 * c4 + s6 * s4
+    b_coef = l3 * (c6s5 * s4 - s6 * c4)
+    c_coef = c6 * c5
+    reach = l2 * c23 + l1 * c2  # the wrist's distance from the shoulder's x axis
+    towards = l3 * (a_coef * s23 - c_coef * c23) - reach
+    wrist_x = l2 * s23 + l1 * s2
+    return [0.0, 0.0, h,
+            l1 * s2, -l1 * c1 * c2, h - l1 * s1 * c2,
+            wrist_x, -c1 * reach, h - s1 * reach,
+            wrist_x + l3 * (a_coef * c23 + c_coef * s23), c1 * towards - s1 * b_coef,
+            h + s1 * towards + c1 * b_coef]
+
+
+def rotation_to_quaternion(rotations: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4), (x, y, z, w) with w >= 0, of rotation matrices (..., 3, 3).
+
+    Shepperd's method, vectorized: from the largest of 4w^2, 4x^2, 4y^2, 4z^2 (read off the
+    diagonal), the other components come from sums and differences of the off-diagonal
+    terms, so no component is a square root of a small difference. The same quaternions as
+    scipy's ``Rotation.from_matrix(...).as_quat(canonical=True)`` (to rounding), which it
+    replaces: a few times faster, and no per-call overhead for the live nodes' N = 1.
+    """
+    r = np.asarray(rotations, dtype=float)
+    shape = r.shape[:-2]
+    # One contiguous copy of the nine entries, (9, M): every later step reads them in order.
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = np.ascontiguousarray(r.reshape(-1, 9).T)
+    t_w, t_x, t_y, t_z = _shepperd_diagonals(r00, r11, r22)
+    d_x, d_y, d_z = r21 - r12, r02 - r20, r10 - r01
+    s_xy, s_xz, s_yz = r01 + r10, r02 + r20, r12 + r21
+    # The branch: the largest t, the first of equals (as argmax), as one-hot float masks.
+    in_w = (t_w >= t_x) & (t_w >= t_y) & (t_w >= t_z)
+    rest = ~in_w
+    in_x = rest & (t_x >= t_y) & (t_x >= t_z)
+    rest &= ~in_x
+    in_y = rest & (t_y >= t_z)
+    m_w, m_x, m_y, m_z = (mask.astype(float) for mask in (in_w, in_x, in_y, rest & ~in_y))
+    qx = m_w * d_x + m_x * t_x + m_y * s_xy + m_z * s_xz
+    qy = m_w * d_y + m_x * s_xy + m_y * t_y + m_z * s_yz
+    qz = m_w * d_z + m_x * s_xz + m_y * s_yz + m_z * t_z
+    qw = m_w * t_w + m_x * d_x + m_y * d_y + m_z * d_z
+    scale = 1.0 / np.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    # Canonical sign: w > 0, or for w = 0 the first non-zero of x, y, z positive.
+    scale[(qw < 0) | ((qw == 0) & ((qx < 0) | ((qx == 0) & (
+        (qy < 0) | ((qy == 0) & (qz < 0))))))] *= -1.0
+    quat = np.empty((len(scale), 4))
+    for column, component in enumerate((qx, qy, qz, qw)):
+        quat[:, column] = component * scale
     return quat.reshape(*shape, 4)
+
+
+def _shepperd_diagonals(r00, r11, r22):
+    """4w^2, 4x^2, 4y^2, 4z^2 of a rotation from its diagonal (floats or arrays)."""
+    diag_sum, diag_diff = r11 + r22, r11 - r22
+    return ((1.0 + r00) + diag_sum, (1.0 + r00) - diag_sum, (1.0 - r00) + diag_diff,
+            (1.0 - r00) - diag_diff)
+
+
+def _quaternion_scalar(r00: float, r01: float, r02: float, r10: float, r11: float, r12: float,
+                       r20: float, r21: float, r22: float) -> tuple[float, float, float, float]:
+    """:func:`rotation_to_quaternion` of one matrix given as floats (row-major)."""
+    t_w, t_x, t_y, t_z = _shepperd_diagonals(r00, r11, r22)
+    if t_w >= t_x and t_w >= t_y and t_w >= t_z:
+        qx, qy, qz, qw = r21 - r12, r02 - r20, r10 - r01, t_w
+    elif t_x >= t_y and t_x >= t_z:
+        qx, qy, qz, qw = t_x, r01 + r10, r02 + r20, r21 - r12
+    elif t_y >= t_z:
+        qx, qy, qz, qw = r01 + r10, t_y, r12 + r21, r02 - r20
+    else:
+        qx, qy, qz, qw = r02 + r20, r12 + r21, t_z, r10 - r01
+    scale = 1.0 / math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    if qw < 0 or (qw == 0 and (qx < 0 or (qx == 0 and (qy < 0 or (qy == 0 and qz < 0))))):
+        scale = -scale
+    return (qx * scale, qy * scale, qz * scale, qw * scale)
 
 
 def dh_transform(theta: float, d: float, alpha: float, a: float) -> np.ndarray:

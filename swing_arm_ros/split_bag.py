@@ -7,6 +7,10 @@ into a hidden ``.part_<n>`` directory; once closed its storage file moves to
 ``<bag>_<n>.<ext>`` and its metadata to ``.<bag>_<n>.metadata.yaml``. Closing the writer merges
 those into the bag's ``metadata.yaml``.
 
+Finished parts are closed on one background thread: closing (index, summary, zstd) takes
+some 25 ms, which would otherwise stall the recording callback once a second. An error there
+(a full disk) is raised by the next ``write`` or by ``close``.
+
 If the recorder is killed (SIGKILL, power loss), the bag has no metadata.yaml and the open
 part is lost (rosbags keeps it in memory until it closes). :func:`recover_bag` (``swing-arm
 recover BAG``) builds metadata.yaml from the closed parts, like ``ros2 bag reindex``.
@@ -15,6 +19,7 @@ recover BAG``) builds metadata.yaml from the closed parts, like ``ros2 bag reind
 from __future__ import annotations
 
 import shutil
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,6 +45,8 @@ class SplitBagWriter:
         self._part: SwingBagWriter | None = None
         self._part_start = 0
         self._parts = 0
+        self._closer = ThreadPoolExecutor(max_workers=1, thread_name_prefix='bag_part_closer')
+        self._closing: list[Future] = []
         self.counts: dict[str, int] = {}
         self.closed = False
 
@@ -56,17 +63,35 @@ class SplitBagWriter:
 
     def _end_part(self) -> None:
         part, self._part = self._part, None
+        self._closing.append(self._closer.submit(self._finish_part, part, self._parts))
+        self._parts += 1
+
+    def _finish_part(self, part: SwingBagWriter, index: int) -> None:
+        """Close a part and move its files into the bag (on the closer thread)."""
         part.close()
-        index, name = self._parts, self.path.name
+        name = self.path.name
         for produced in part.path.iterdir():
             if produced.name == 'metadata.yaml':
                 produced.rename(self.path / _SIDECAR.format(name=name, index=index))
             else:
                 produced.rename(self.path / f'{name}_{index}{produced.suffix}')
         part.path.rmdir()
-        self._parts += 1
+
+    def sync(self) -> None:
+        """Wait until every finished part is closed and in place (the open one stays open)."""
+        for future in list(self._closing):
+            future.result()
+        self._raise_closing_errors()
+
+    def _raise_closing_errors(self) -> None:
+        done = [f for f in self._closing if f.done()]
+        self._closing = [f for f in self._closing if not f.done()]
+        for future in done:
+            future.result()  # re-raises an error of the closer thread here
 
     def write(self, topic: str, timestamp_ns: int, data: bytes | memoryview) -> None:
+        if self._closing:
+            self._raise_closing_errors()
         if self._part_start is None:
             self._part_start = timestamp_ns
         elif self._split_ns and timestamp_ns - self._part_start >= self._split_ns:
@@ -83,6 +108,8 @@ class SplitBagWriter:
         self.closed = True
         if self._part is not None:
             self._end_part()
+        self._closer.shutdown(wait=True)
+        self._raise_closing_errors()
         write_merged_metadata(self.path)
 
     def __enter__(self) -> SplitBagWriter:

@@ -110,6 +110,23 @@ def wait_for(condition, timeout: float, what: str, procs: tuple[Proc, ...] = ())
     raise AssertionError(f'timed out after {timeout} s waiting for {what}\n{logs}')
 
 
+def close_ros(executor, node, context) -> None:
+    """Shut an executor, node and context down without rclpy's destroy hang.
+
+    ``executor.shutdown()`` drops its suspended callback generator, but when that generator
+    sits in a reference cycle it stays alive, holding its entities' handles "in use", and
+    ``node.destroy_node()`` then waits for them forever (seen here: a test spinning at 90 %
+    CPU for minutes). Collecting the cycle first closes the generator.
+    """
+    import gc
+    import rclpy
+
+    executor.shutdown()
+    gc.collect()
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+
 class TestNode:
     """An rclpy node of the test process itself, in the test's ROS domain, with its own context.
 
@@ -131,9 +148,7 @@ class TestNode:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self._rclpy.try_shutdown(context=self.context)
+        close_ros(self.executor, self.node, self.context)
 
     @staticmethod
     def qos(depth: int = 1000, latched: bool = False):

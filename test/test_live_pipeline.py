@@ -14,7 +14,7 @@ import yaml
 from rosbags.rosbag2 import Reader
 
 from conftest import REPO
-from ros_processes import BIN, ros_env, start, wait_for
+from ros_processes import BIN, close_ros, ros_env, start, wait_for
 from swing_arm_ros import messages, topics
 from swing_arm_ros.bag_reader import read_messages
 from swing_arm_ros.kinematics import arm_kinematics
@@ -195,8 +195,7 @@ def test_late_subscriber_gets_the_latched_knots(tmp_path):
         deadline = time.monotonic() + 20
         while not received and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
-        executor.shutdown()
-        node.destroy_node()
+        close_ros(executor, node, context)
     finally:
         rclpy.try_shutdown(context=context)
         trajectory.signal()
@@ -258,8 +257,7 @@ def test_negative_arm_length_is_rejected_and_the_old_value_kept(tmp_path):
         assert good.results[0].successful
         value = call(client.get_parameters(['upper_arm_length'])).values[0].double_value
         assert value == 0.30
-        executor.shutdown()
-        node.destroy_node()
+        close_ros(executor, node, context)
     finally:
         rclpy.try_shutdown(context=context)
         assert kinematics.signal() == 0

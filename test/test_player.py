@@ -17,7 +17,7 @@ import yaml
 from rosbags.rosbag2 import Reader
 
 from conftest import REPO
-from ros_processes import ros_env, start, wait_for
+from ros_processes import close_ros, ros_env, start, wait_for
 from swing_arm_ros import messages, topics
 from swing_arm_ros.bag_reader import (BagPlayback, CorruptBagError, effective_qos,
                                       read_messages)
@@ -364,9 +364,7 @@ class _Listener:
             self.executor.spin_once(timeout_sec=0.05)
 
     def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.rclpy.try_shutdown(context=self.context)
+        close_ros(self.executor, self.node, self.context)
 
 
 def test_loop_remap_latched_qos_and_a_missing_topic(tmp_path):

@@ -40,6 +40,7 @@ def test_recover_indexes_the_closed_files_of_a_killed_writer(tmp_path):
     path = tmp_path / 'bag'
     writer = SplitBagWriter(path, split_seconds=1.0).open()
     _write(writer, 0.0, 25)  # two closed files and an open third, never closed: "killed"
+    writer.sync()  # (a kill would also stop the closer thread; here it finishes first)
     result = recover_bag(path)
     assert result.files == ['bag_0.mcap', 'bag_1.mcap'] and result.message_count == 20
     assert result.unfinished_parts == ['.part_2']

@@ -3,7 +3,9 @@ counters, and the Jazzy ``main`` idiom (one executor, clean shutdown, stats on e
 
 from __future__ import annotations
 
+import gc
 import importlib
+import signal
 import json
 import sys
 from dataclasses import fields
@@ -255,6 +257,9 @@ def spin_nodes(nodes: Sequence[Node], *, until: Any = None, executor_name: str =
             executor.spin_until_future_complete(until)
     finally:
         executor.shutdown()
+        # A suspended callback generator in a reference cycle would keep its entities "in
+        # use" and make destroy_node() wait forever; collecting the cycle closes it.
+        gc.collect()
 
 
 def run(make_nodes: Callable[[], Sequence[Any]], args: Sequence[str] | None = None, *,
@@ -264,6 +269,11 @@ def run(make_nodes: Callable[[], Sequence[Any]], args: Sequence[str] | None = No
     ``make_nodes`` returns objects with ``node`` (an rclpy Node), ``finish()`` (close files,
     print stats) and optionally ``done`` (a future that ends the spin).
     """
+    # rclpy's SIGINT handler shuts the context down and then calls the handler it found;
+    # Python's default one would also raise KeyboardInterrupt at any line of a running
+    # callback (between counting a message and recording it). A no-op handler installed
+    # before rclpy.init leaves the shutdown to rclpy alone.
+    signal.signal(signal.SIGINT, lambda *_: None)
     rclpy.init(args=args)
     parts: list[Any] = []
     status = 0

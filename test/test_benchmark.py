@@ -1,0 +1,131 @@
+"""swing-arm bench: the machinery on tiny sizes and one short live run (no timing asserted)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+from ros_processes import BIN, ros_env
+from swing_arm_ros import benchmark
+from swing_arm_ros.arm_model import ArmModel
+from swing_arm_ros.cli import main
+from swing_arm_ros.kinematics import arm_kinematics, joint_point_positions, rotation_to_quaternion
+
+SIZES = (50, 400)
+
+
+def _finite_positive(value) -> bool:
+    return isinstance(value, float) and math.isfinite(value) and value > 0
+
+
+@pytest.fixture(scope='module')
+def model_results():
+    return benchmark.model_benchmark(SIZES, log=lambda _: None)
+
+
+def test_model_rows_cover_every_step_and_baseline(model_results):
+    names = {row['name'] for row in model_results['rows']}
+    skipped = {s['name'] for s in model_results['skipped']}
+    assert names | skipped == {name for name, _, _ in benchmark.MODEL_ROWS}
+    assert skipped <= {'pinocchio_loop'}
+    for row in model_results['rows']:
+        assert set(row['us_per_sample']) == {str(n) for n in SIZES}
+        assert all(_finite_positive(v) for v in row['us_per_sample'].values()), row
+        assert _finite_positive(row['call_us_n1'])
+        assert math.isfinite(row['fit_us_per_sample'])
+
+
+def test_model_agrees_with_its_baselines(model_results):
+    checks = model_results['checks']
+    for name in ('fk_positions_vs_matrix_m', 'chain_positions_vs_matrix_m',
+                 'rotations_vs_matrix', 'quaternions_vs_scipy'):
+        assert checks[name] < 1e-12, name
+    if 'pinocchio_vs_ours_m' in checks:
+        assert checks['pinocchio_vs_ours_m'] < 1e-12
+    memory = model_results['peak_memory']
+    assert memory['n'] == max(SIZES) and memory['tracemalloc_peak_bytes'] > 0
+
+
+def test_batched_matrix_baseline_is_the_chain(arm):
+    q = np.random.default_rng(3).uniform(-np.pi, np.pi, (20, 6))
+    positions, rotations = benchmark.batched_matrix_fk(q, arm)
+    kin = arm_kinematics(q, arm)
+    np.testing.assert_allclose(positions, kin.positions, atol=1e-12)
+    np.testing.assert_allclose(rotations, kin.rotations, atol=1e-12)
+    np.testing.assert_allclose(joint_point_positions(q, arm), kin.positions, atol=1e-12)
+
+
+def test_quaternions_equal_scipy_including_half_turns():
+    from scipy.spatial.transform import Rotation
+
+    rotations = np.concatenate([
+        Rotation.random(300, random_state=4).as_matrix(),
+        [np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]), np.diag([-1.0, -1, 1])]])
+    expected = Rotation.from_matrix(rotations).as_quat(canonical=True)
+    np.testing.assert_allclose(rotation_to_quaternion(rotations), expected, atol=1e-15)
+    single = arm_kinematics(np.deg2rad([40, -35, 20, -45, -40, -45]), ArmModel())
+    np.testing.assert_array_equal(single.quaternions(), rotation_to_quaternion(single.rotations))
+
+
+def test_node_work_parts_are_measured():
+    work = benchmark.node_work_benchmark(log=lambda _: None)
+    assert all(_finite_positive(v) for v in work['parts_us'].values())
+    assert set(work['per_sample_us']) == {'trajectory_node', 'kinematics_node', 'metrics_node'}
+
+
+def test_linear_fit_recovers_fixed_cost_and_slope():
+    sizes = [10, 100, 1000, 10000]
+    fixed, slope = benchmark.linear_fit(sizes, [(5.0 + 0.25 * n) * 1e-6 for n in sizes])
+    assert fixed == pytest.approx(5.0) and slope == pytest.approx(0.25)
+
+
+def test_rates_parse():
+    assert benchmark.parse_rates('paper,1000,2500') == [
+        ('paper', pytest.approx(285.714, rel=1e-4)), ('1kHz', 1000.0), ('2.5kHz', 2500.0)]
+    with pytest.raises(ValueError):
+        benchmark.parse_rates('-3')
+
+
+def test_live_runs_are_refused_without_localhost_discovery(monkeypatch, tmp_path, capsys):
+    monkeypatch.delenv('ROS_AUTOMATIC_DISCOVERY_RANGE', raising=False)
+    out = tmp_path / 'b.json'
+    assert main(['bench', '--no-model', '--no-simulate', '--json', str(out)]) == 2
+    assert 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_bench_command_end_to_end(tmp_path):
+    env = ros_env(tmp_path)  # fails unless inside test/isolated.sh
+    out = tmp_path / 'bench.json'
+    run = subprocess.run(
+        [str(BIN / 'swing-arm'), 'bench', '--sizes', '100,1000', '--rates', 'paper',
+         '--duration', '1.0', '--executors', 'single', '--no-search', '--no-floor',
+         '--simulate-repeats', '1', '--json', str(out)],
+        capture_output=True, text=True, env=env, timeout=300, check=False)
+    assert run.returncode == 0, run.stderr
+    results = json.loads(out.read_text())
+    assert results['schema'] == benchmark.SCHEMA
+    assert {'machine', 'model', 'node_work', 'live', 'simulate', 'targets', 'table'} <= set(
+        results)
+    runs = {r['chain']: r for r in results['live']['runs']}
+    assert set(runs) == {'bare', 'pipeline'}
+    for chain, r in runs.items():
+        assert not r['problems'], (chain, r['problems'])
+        assert r['lost'] == 0, (chain, r['lost_by_topic'])
+        assert r['samples'] > 50 and r['received_hz'] > 0
+        assert 0 < r['latency_ms']['p50'] <= r['latency_ms']['p99'] <= r['latency_ms']['max']
+        assert all(v is not None and v >= 0 for v in r['cpu_percent'].values())
+    assert set(runs['pipeline']['cpu_percent']) == {'trajectory_node', 'kinematics_node',
+                                                    'metrics_node'}
+    simulate = results['simulate']
+    assert 0 < simulate['compute_s'] < simulate['wall_s']
+    names = {t['name'] for t in results['targets']}
+    assert {'fk_positions_us', 'whole_model_us', 'paper_rate_cpu_share [single]',
+            'p50_latency_ratio_paper [single]'} <= names
+    for heading in ('**Model, offline**', '**Live**', '**swing-arm simulate**', '**Targets**'):
+        assert heading in run.stdout
+    assert results['table'] in run.stdout
