@@ -88,6 +88,15 @@ def sample_from_joint_state(message: Any) -> JointSample:
                        accelerations=np.full(6, np.nan))
 
 
+def decode_joint_sample(topic: str, to_sample, data: bytes) -> JointSample:
+    """The JointSample of a joint topic's CDR bytes; InvalidSample if unusable or undecodable."""
+    try:
+        message = messages.decode(topic, data)
+    except Exception as exc:  # noqa: BLE001 - bytes from a foreign or hostile publisher
+        raise InvalidSample('cannot be decoded') from exc
+    return to_sample(message)
+
+
 #: The joint-sample inputs a node can read: topic and how its message becomes a JointSample.
 JOINT_INPUTS = {
     'joint_trajectory': (topics.JOINT_TRAJECTORY, sample_from_trajectory),

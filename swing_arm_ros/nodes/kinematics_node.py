@@ -16,9 +16,9 @@ from dataclasses import fields, replace
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
-from .. import messages, topics
+from .. import topics
 from ..markers import MarkerStyle
-from ..streaming import InvalidSample, KinematicsStep, StampGuard
+from ..streaming import InvalidSample, KinematicsStep, StampGuard, decode_joint_sample
 from .ros_adapter import (ArmParameters, NodeDiagnostics, create_raw_subscription,
                           create_topic_publisher, declare_executor, declare_joint_input,
                           print_stats, publish_while_running, run)
@@ -84,12 +84,9 @@ class KinematicsNode:
     def _on_sample(self, data: bytes) -> None:
         self.received[self.input_topic] += 1
         try:
-            sample = self._to_sample(messages.decode(self.input_topic, data))
+            sample = decode_joint_sample(self.input_topic, self._to_sample, data)
         except InvalidSample as exc:
             self.diagnostics.drop(self.input_topic, str(exc))
-            return
-        except Exception:  # noqa: BLE001 - undecodable bytes from a foreign publisher
-            self.diagnostics.drop(self.input_topic, 'cannot be decoded')
             return
         verdict = self.stamps.check(sample.stamp_ns)
         if verdict == StampGuard.REPEATED:

@@ -27,7 +27,8 @@ from .. import messages, topics
 from ..bag_writer import check_bag_path, timestamped_bag_path
 from ..split_bag import SplitBagWriter
 from ..errors import BagError, SwingArmError
-from ..streaming import InvalidSample, MetricsStep, StampGuard, StampJoin
+from ..streaming import (InvalidSample, MetricsStep, StampGuard, StampJoin,
+                         decode_joint_sample)
 from .ros_adapter import (ArmParameters, NodeDiagnostics, create_raw_subscription,
                           create_topic_publisher, declare_executor, declare_joint_input,
                           print_stats, publish_while_running, run)
@@ -152,12 +153,9 @@ class MetricsNode:
 
     def _on_joint_sample(self, data: bytes) -> None:
         try:
-            sample = self._to_sample(messages.decode(self.input_topic, data))
+            sample = decode_joint_sample(self.input_topic, self._to_sample, data)
         except InvalidSample as exc:
             self.diagnostics.drop(self.input_topic, str(exc))
-            return
-        except Exception:  # noqa: BLE001 - undecodable bytes from a foreign publisher
-            self.diagnostics.drop(self.input_topic, 'cannot be decoded')
             return
         if self._fresh(self.input_topic, sample.stamp_ns):
             self._joined(self.join.add(0, sample.stamp_ns, sample))

@@ -34,8 +34,8 @@ from rclpy.task import Future
 
 from ..bag_reader import BagPlayback, PlaybackEvent
 from ..errors import SwingArmError
-from .ros_adapter import (declare_executor, message_class, print_stats, publish_while_running,
-                          run)
+from .ros_adapter import (StartGate, declare_executor, message_class, print_stats,
+                          publish_while_running, run)
 
 #: Seconds the node waits, when it stops, for subscribers to acknowledge what it published.
 ACK_TIMEOUT = 3.0
@@ -160,7 +160,8 @@ class PlayerNode:
         logger.info(f'{bag}: playing {len(self.publishers)} topic(s) at {rate}x'
                     f'{", looping" if loop else ""}'
                     f'{f", from {start_offset} s" if start_offset else ""}')
-        self._waiter = node.create_timer(0.05, self._maybe_start, clock=self._steady)
+        self._gate = StartGate(node, self._ready, self._start, delay=self._start_delay,
+                               clock=self._steady)
 
     # -- starting
 
@@ -168,24 +169,7 @@ class PlayerNode:
         return (not self.wait_for_subscribers
                 or all(p.get_subscription_count() > 0 for p in self.publishers.values()))
 
-    def _drop_waiter(self) -> None:
-        self._waiter.cancel()
-        self.node.destroy_timer(self._waiter)
-        self._waiter = None
-
-    def _maybe_start(self) -> None:
-        if not self._ready():
-            return
-        self._drop_waiter()
-        if self._start_delay > 0:
-            self._waiter = self.node.create_timer(self._start_delay, self._start,
-                                                  clock=self._steady)
-        else:
-            self._start()
-
     def _start(self) -> None:
-        if self._waiter is not None:
-            self._drop_waiter()
         self._next = self._pull()
         self._t0_ns = time.monotonic_ns()
         self._timer = self.node.create_timer(1e-6, self._play, clock=self._steady)

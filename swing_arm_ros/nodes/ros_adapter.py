@@ -226,6 +226,35 @@ class NodeDiagnostics:
         publish_while_running(self._node, self._publisher, array)
 
 
+class StartGate:
+    """Calls ``start`` once ``ready()`` holds (checked every 50 ms) and then ``delay`` s
+    passed, on timers of ``clock`` (default: the node's clock). No sleeps, no busy loop."""
+
+    def __init__(self, node: Node, ready: Callable[[], bool], start: Callable[[], None], *,
+                 delay: float = 0.0, clock: Any = None) -> None:
+        self._node, self._ready, self._start = node, ready, start
+        self._delay, self._clock = delay, clock
+        self._timer = node.create_timer(0.05, self._check, clock=clock)
+
+    def _drop_timer(self) -> None:
+        self._timer.cancel()
+        self._node.destroy_timer(self._timer)
+        self._timer = None
+
+    def _check(self) -> None:
+        if not self._ready():
+            return
+        self._drop_timer()
+        if self._delay > 0:
+            self._timer = self._node.create_timer(self._delay, self._fire, clock=self._clock)
+        else:
+            self._start()
+
+    def _fire(self) -> None:
+        self._drop_timer()
+        self._start()
+
+
 def print_stats(node_name: str, **stats: Any) -> None:
     """One JSON line on stdout with what the node published and received."""
     print(STATS_PREFIX + json.dumps({'node': node_name, **stats}, sort_keys=True), flush=True)

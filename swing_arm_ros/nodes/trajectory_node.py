@@ -19,7 +19,7 @@ from ..cli import default_swing_path
 from ..errors import SwingArmError
 from ..swing_file import load_swing
 from ..trajectory import SplineTrajectory, sample_times
-from .ros_adapter import (NodeDiagnostics, create_topic_publisher, declare_executor,
+from .ros_adapter import (NodeDiagnostics, StartGate, create_topic_publisher, declare_executor,
                           print_stats, publish_while_running, run)
 
 _SAMPLE_TOPICS = (topics.JOINT_TRAJECTORY, topics.JOINT_STATES)
@@ -68,13 +68,12 @@ class TrajectoryNode:
         self.sample_index = 0
         self.samples_published = 0
         self._timer = None
-        self._start_delay = start_delay
         self.diagnostics = NodeDiagnostics(node, lambda: {'published': self.published})
         self._publish(topics.KNOTS, self._knots_message())
         node.get_logger().info(
             f'{swing.source}: {len(swing)} samples, {swing.duration:.4f} s; publishing every '
             f'{self.sample_period} s of swing time at {self.playback_speed}x')
-        self._waiter = node.create_timer(0.05, self._maybe_start)
+        self._gate = StartGate(node, self._ready, self._start, delay=start_delay)
 
     def _knots_message(self) -> bytes:
         t = self.trajectory.knot_times
@@ -95,23 +94,7 @@ class TrajectoryNode:
                          for t in (topics.POSES, topics.POINT_MOTION))
         return own and downstream
 
-    def _drop_waiter(self) -> None:
-        self._waiter.cancel()
-        self.node.destroy_timer(self._waiter)
-        self._waiter = None
-
-    def _maybe_start(self) -> None:
-        if not self._ready():
-            return
-        self._drop_waiter()
-        if self._start_delay > 0:
-            self._waiter = self.node.create_timer(self._start_delay, self._start)
-        else:
-            self._start()
-
     def _start(self) -> None:
-        if self._waiter is not None:
-            self._drop_waiter()
         self._timer = self.node.create_timer(self.sample_period / self.playback_speed,
                                              self._publish_sample)
         self.node.get_logger().info('swing started')
