@@ -175,6 +175,15 @@ def decodable(typestore: Any, msgtype: str) -> bool:
     return msgtype in typestore.fielddefs
 
 
+def decode_recorded(store: Any, conn: Any, raw: bytes, path: Path | str) -> object:
+    """One recorded message, decoded; a BagError naming the bag and topic if it cannot be."""
+    try:
+        return store.deserialize_cdr(raw, conn.msgtype)
+    except Exception as exc:  # noqa: BLE001 - whatever the bytes make the decoder raise
+        raise BagError(f'{path}: a {conn.topic} message cannot be decoded as '
+                       f'{conn.msgtype}: {_first_line(exc)}') from None
+
+
 def read_messages(path: Path | str, topic_names: Iterable[str] | None = None
                   ) -> dict[str, list[tuple[int, object]]]:
     """{topic: [(log time ns, decoded message), ...]} of every connection of a bag.
@@ -191,12 +200,7 @@ def read_messages(path: Path | str, topic_names: Iterable[str] | None = None
         if not connections:
             return out
         for conn, timestamp, raw in iter_raw(reader, path, connections):
-            try:
-                message = store.deserialize_cdr(raw, conn.msgtype)
-            except Exception as exc:  # noqa: BLE001
-                raise BagError(f'{path}: a {conn.topic} message cannot be decoded as '
-                               f'{conn.msgtype}: {_first_line(exc)}') from None
-            out[conn.topic].append((timestamp, message))
+            out[conn.topic].append((timestamp, decode_recorded(store, conn, raw, path)))
     return out
 
 

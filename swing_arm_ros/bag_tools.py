@@ -345,7 +345,7 @@ def export_csv(path: Path | str, out_dir: Path | str,
     leaves the cell empty. Files of the same names in ``out_dir`` are replaced. Topics whose
     type the bag does not define (and Jazzy lacks) are skipped and named in ``skipped``.
     """
-    from .bag_reader import bag_typestore, decodable, iter_raw, open_bag
+    from .bag_reader import bag_typestore, decodable, decode_recorded, iter_raw, open_bag
 
     out_dir = Path(out_dir)
     wanted = None if topic_names is None else list(dict.fromkeys(topic_names))
@@ -364,11 +364,7 @@ def export_csv(path: Path | str, out_dir: Path | str,
 
         def rows():
             for conn, timestamp, raw in iter_raw(reader, path, connections):
-                try:
-                    message = store.deserialize_cdr(raw, conn.msgtype)
-                except Exception as exc:  # noqa: BLE001
-                    raise BagError(f'{path}: a {conn.topic} message cannot be decoded as '
-                                   f'{conn.msgtype}: {exc}') from None
+                message = decode_recorded(store, conn, raw, path)
                 yield conn.topic, timestamp, flatten_message(message)
 
         if connections:

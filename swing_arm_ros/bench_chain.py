@@ -48,7 +48,7 @@ from .kinematics import JOINT_NAMES
 from .markers import MarkerStyle, arm_markers
 from .metrics import metric_names
 from .nodes.metrics_node import RECORDED_INPUTS
-from .nodes.ros_adapter import (create_raw_subscription, create_topic_publisher,
+from .nodes.ros_adapter import (create_raw_subscription, create_topic_publisher, declare_choice,
                                 declare_executor, message_class, print_stats, qos_profile, run)
 from .sampled_swing import POINT_MOTION_NAMES
 from .split_bag import SplitBagWriter
@@ -73,13 +73,8 @@ def _stamp_bytes(stamp_ns: int) -> bytes:
 def _declare_common(node: Node) -> str:
     """The parameters every role takes (``executor`` as the nodes declare it); the style."""
     declare_executor(node)
-    style = node.declare_parameter('style', 'typed', ParameterDescriptor(
-        description="'typed' (rclpy message classes) or 'raw' (CDR templates)",
-        read_only=True)).value
-    if style not in STYLES:
-        raise SystemExit(f'{node.get_name()}: style must be one of {", ".join(STYLES)}, '
-                         f'got {style!r}')
-    return style
+    return declare_choice(node, 'style', 'typed', STYLES,
+                          "'typed' (rclpy message classes) or 'raw' (CDR templates)")
 
 
 STYLES = ('typed', 'raw')

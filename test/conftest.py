@@ -9,6 +9,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 FOREHAND_CSV = REPO / 'data' / 'federer_forehand.csv'
+SAMPLE_BAG = REPO / 'bags' / 'sample_forehand'
 
 #: Oh et al., Table 2, typed from the paper (degrees); rows are the 18 samples.
 TABLE_2_DEG = np.array([
@@ -43,3 +44,25 @@ def _no_leftover_processes():
     yield
     from ros_processes import kill_leftovers
     kill_leftovers()
+
+
+def truncated_sample_bag(tmp_path: Path) -> Path:
+    """A copy of the shipped sample bag whose MCAP file is cut in half."""
+    import shutil
+    bag = tmp_path / 'truncated'
+    shutil.copytree(SAMPLE_BAG, bag)
+    storage = bag / 'sample_forehand.mcap'
+    storage.write_bytes(storage.read_bytes()[:storage.stat().st_size // 2])
+    return bag
+
+
+def damaged_sample_bag(tmp_path: Path) -> Path:
+    """A copy of the sample bag with 4000 zeroed bytes inside its compressed chunk."""
+    import shutil
+    bag = tmp_path / 'damaged'
+    shutil.copytree(SAMPLE_BAG, bag)
+    storage = bag / 'sample_forehand.mcap'
+    data = bytearray(storage.read_bytes())
+    data[2000:6000] = bytes(4000)
+    storage.write_bytes(bytes(data))
+    return bag

@@ -18,7 +18,7 @@ import pytest
 import yaml
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 
-from conftest import REPO
+from conftest import REPO, damaged_sample_bag, truncated_sample_bag
 from swing_arm_ros import messages, topics
 from swing_arm_ros.bag_reader import (BagPlayback, read_messages, read_recorded_swing,
                                       resolve_bag_path)
@@ -316,27 +316,9 @@ def test_info_command(tmp_path):
     assert 'Swing: no summary (holds no complete sample' in run.stdout
 
 
-def _truncated(tmp_path):
-    bag = tmp_path / 'truncated'
-    shutil.copytree(SAMPLE, bag)
-    storage = bag / 'sample_forehand.mcap'
-    storage.write_bytes(storage.read_bytes()[:storage.stat().st_size // 2])
-    return bag
-
-
-def _damaged_chunk(tmp_path):
-    bag = tmp_path / 'damaged'
-    shutil.copytree(SAMPLE, bag)
-    storage = bag / 'sample_forehand.mcap'
-    data = bytearray(storage.read_bytes())
-    data[2000:6000] = bytes(4000)
-    storage.write_bytes(bytes(data))
-    return bag
-
-
 def test_corrupt_truncated_and_foreign_bags_give_one_line_errors(tmp_path, capsys):
-    truncated = _truncated(tmp_path)
-    damaged = _damaged_chunk(tmp_path)
+    truncated = truncated_sample_bag(tmp_path)
+    damaged = damaged_sample_bag(tmp_path)
     bad_yaml = tmp_path / 'bad_yaml'
     shutil.copytree(SAMPLE, bad_yaml)
     (bad_yaml / 'metadata.yaml').write_text('rosbag2_bagfile_information: [\n')

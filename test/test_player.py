@@ -7,7 +7,6 @@ records a second bag; the recomputed poses and metrics must equal the recorded o
 
 from __future__ import annotations
 
-import shutil
 import signal
 import time
 
@@ -16,7 +15,7 @@ import pytest
 import yaml
 from rosbags.rosbag2 import Reader
 
-from conftest import REPO
+from conftest import REPO, damaged_sample_bag, truncated_sample_bag
 from ros_processes import close_ros, ros_env, start, wait_for
 from swing_arm_ros import messages, topics
 from swing_arm_ros.bag_reader import (BagPlayback, CorruptBagError, effective_qos,
@@ -165,26 +164,8 @@ def test_recorded_types_resolve_to_rclpy_classes():
             bag_message_class(unknown)
 
 
-def _truncated(tmp_path):
-    bag = tmp_path / 'truncated'
-    shutil.copytree(SAMPLE, bag)
-    storage = bag / 'sample_forehand.mcap'
-    storage.write_bytes(storage.read_bytes()[:storage.stat().st_size // 2])
-    return bag
-
-
-def _damaged(tmp_path):
-    bag = tmp_path / 'damaged'
-    shutil.copytree(SAMPLE, bag)
-    storage = bag / 'sample_forehand.mcap'
-    data = bytearray(storage.read_bytes())
-    data[2000:6000] = bytes(4000)
-    storage.write_bytes(bytes(data))
-    return bag
-
-
 def test_corrupt_bags_are_refused_before_playing(tmp_path):
-    truncated, damaged = _truncated(tmp_path), _damaged(tmp_path)
+    truncated, damaged = truncated_sample_bag(tmp_path), damaged_sample_bag(tmp_path)
     with pytest.raises(BagError, match=str(truncated)):
         BagPlayback(truncated)
     with pytest.raises(CorruptBagError, match=f'{damaged}: damaged bag'):
@@ -435,7 +416,7 @@ def _foreign_bag(tmp_path):
 
 def test_corrupt_or_truncated_bag_is_one_line_naming_it(tmp_path):
     env = ros_env(tmp_path)
-    truncated, damaged, foreign = _truncated(tmp_path), _damaged(tmp_path), _foreign_bag(tmp_path)
+    truncated, damaged, foreign = truncated_sample_bag(tmp_path), damaged_sample_bag(tmp_path), _foreign_bag(tmp_path)
     runs = [start('player_node', tmp_path, env, f'bag:={truncated}', name='truncated'),
             start('player_node', tmp_path, env, f'bag:={damaged}', name='damaged'),
             start('player_node', tmp_path, env, f'bag:={damaged}', 'verify:=false',

@@ -94,15 +94,22 @@ def declare_executor(node: Node) -> None:
         read_only=True))
 
 
+def declare_choice(node: Node, name: str, default: str, choices: Iterable[str],
+                   description: str) -> str:
+    """A read-only string parameter that must be one of ``choices`` (else exit 2, one line)."""
+    value = node.declare_parameter(name, default, ParameterDescriptor(
+        description=description, read_only=True)).value
+    if value not in choices:
+        raise SystemExit(f'{node.get_name()}: {name} must be one of {", ".join(choices)}, '
+                         f'got {value!r}')
+    return value
+
+
 def declare_joint_input(node: Node) -> tuple[str, Callable[[Any], Any]]:
     """The read-only ``input`` parameter: the topic of joint samples and its converter."""
-    source = node.declare_parameter('input', 'joint_trajectory', ParameterDescriptor(
-        description="'joint_trajectory' (with accelerations) or 'joint_states'",
-        read_only=True)).value
-    if source not in JOINT_INPUTS:
-        raise SystemExit(f'{node.get_name()}: input must be one of {", ".join(JOINT_INPUTS)}, '
-                         f'got {source!r}')
-    return JOINT_INPUTS[source]
+    return JOINT_INPUTS[declare_choice(
+        node, 'input', 'joint_trajectory', JOINT_INPUTS,
+        "'joint_trajectory' (with accelerations) or 'joint_states'")]
 
 
 #: ArmModel's scalar fields that nodes expose as parameters (metres, kg, fractions, m/s^2).
