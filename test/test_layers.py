@@ -135,3 +135,40 @@ def test_every_subpackage_says_what_it_holds_and_may_import():
             name = part
             doc = ast.get_docstring(ast.parse(path.read_text(encoding='utf-8')))
             assert doc and 'import' in doc, f'{name}: its docstring must say what it may import'
+
+
+#: Node processes need no scipy, so they do not import it, not even inside a function
+#: (issue 14: scipy.interpolate alone is about 50 MiB of a node's resident memory).
+SCIPY_FREE = sorted(name for name in MODULES if _part(name) == 'nodes')
+
+
+def _scipy_importers(start: str) -> list[str]:
+    """The chain start -> ... -> a module that imports scipy, over every import the modules
+    that ``start`` imports may run (their parent packages too), or [] if there is none."""
+    importer = {start: ''}
+    todo = [start]
+    while todo:
+        module = todo.pop()
+        parents = [module.rsplit('.', count)[0] for count in range(1, module.count('.') + 1)]
+        for target in [target for target, _ in _imports(module, MODULES[module])] + parents:
+            if target.split('.')[0] == 'scipy':
+                chain = [module]
+                while importer[chain[-1]]:
+                    chain.append(importer[chain[-1]])
+                return [*reversed(chain), target]
+            if target in MODULES and target not in importer:
+                importer[target] = module
+                todo.append(target)
+    return []
+
+
+@pytest.mark.parametrize('name', SCIPY_FREE)
+def test_nodes_never_import_scipy(name):
+    chain = _scipy_importers(name)
+    assert not chain, ' -> '.join(chain)
+
+
+def test_the_scipy_walk_finds_scipy_where_it_is():
+    assert _scipy_importers('swing_arm_ros.apps.cli')[-1].startswith('scipy')
+    assert _scipy_importers('swing_arm_ros.model.spline_basis') == [
+        'swing_arm_ros.model.spline_basis', 'scipy.interpolate']

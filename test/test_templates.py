@@ -135,16 +135,23 @@ def spline(forehand):
     return SplineTrajectory.from_swing(forehand)
 
 
-def test_spline_at_one_time_equals_scipy_bit_for_bit(spline):
-    """The same operations in the same order as scipy's PPoly: equal, not only close (a
-    sample on a joint limit must fall on the same side live and offline)."""
+def test_spline_at_one_time_equals_the_vectorized_spline_bit_for_bit(spline):
+    """at() (the live N = 1 path), a scalar call and the vectorized (N,) evaluation that
+    simulate uses do the same operations in the same order: equal, not only close (a sample
+    on a joint limit must fall on the same side live and offline)."""
     times = np.concatenate([RNG.uniform(spline.start - 0.01, spline.end + 0.01, 500),
                             spline.knot_times, sample_times(spline.start, spline.end, 0.0035)])
-    for t in times:
+    batch = spline.sample(times)
+    vectorized = (spline.positions(times), spline.velocities(times),
+                  spline.accelerations(times))
+    for row, reference in enumerate((batch.positions, batch.velocities, batch.accelerations)):
+        np.testing.assert_array_equal(vectorized[row], reference)
+    for i, t in enumerate(times):
         got = spline.at(float(t))
         for row, reference in enumerate((spline.positions(t), spline.velocities(t),
                                          spline.accelerations(t))):
             np.testing.assert_array_equal(got[row], reference)
+            np.testing.assert_array_equal(got[row], vectorized[row][i])
 
 
 def test_rows_of_a_block_equal_rosbags_message_by_message():

@@ -8,10 +8,13 @@ any fixed times are three constant matrices times the knot values,
     q(t_n) = sum_k S0[n, k] X[k],  dq/dt(t_n) = sum_k S1[n, k] X[k],
     d2q/dt2(t_n) = sum_k S2[n, k] X[k],
 
-whose column k is the spline through the unit values e_k (the same scipy ``CubicSpline`` the
-trajectory uses, evaluated on the identity). An optimizer whose variables are the knot
-values (:mod:`.optimize`) gets every sample's angles, velocities and accelerations, and
-their exact derivatives with respect to the knots, from these matrices.
+whose column k is the spline through the unit values e_k (scipy's not-a-knot ``CubicSpline``
+evaluated on the identity; the trajectory's own numpy spline, :mod:`.cubic_spline`, equals it
+to 1e-12). The optimizer imports scipy anyway, and SLSQP's stopping point on an
+ill-conditioned cost moves with last-bit changes of these matrices, so they stay scipy's.
+An optimizer whose variables are the knot values (:mod:`.optimize`) gets every sample's
+angles, velocities and accelerations, and their exact derivatives with respect to the knots,
+from these matrices.
 """
 
 from __future__ import annotations

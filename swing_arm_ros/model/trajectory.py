@@ -12,8 +12,8 @@ import bisect
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
+from .cubic_spline import PiecewiseCubic, not_a_knot_spline
 from .swing_file import SwingData
 
 
@@ -34,20 +34,17 @@ class SplineTrajectory:
     def __init__(self, times: np.ndarray, angles_rad: np.ndarray) -> None:
         self.knot_times = np.asarray(times, dtype=float)
         self.knot_angles = np.asarray(angles_rad, dtype=float)
-        self._spline = CubicSpline(self.knot_times, self.knot_angles, axis=0,
-                                   bc_type='not-a-knot')
+        self._spline = not_a_knot_spline(self.knot_times, self.knot_angles)
         self._velocity = self._spline.derivative(1)
         self._acceleration = self._spline.derivative(2)
         # For at(): per piece, the coefficients of dx^0 .. dx^3 (4, 18) of the position,
         # velocity and acceleration polynomials side by side (the derivatives' own, zero
         # above their degree).
-        self._breaks = self._spline.x.tolist()
-        pieces = np.zeros((len(self._breaks) - 1, 4, 18))
-        for column, poly in enumerate((self._spline, self._velocity, self._acceleration)):
-            lowest_first = poly.c[::-1]  # scipy stores the highest power first
-            for power in range(lowest_first.shape[0]):
-                pieces[:, power, 6 * column:6 * column + 6] = lowest_first[power]
-        self._pieces = pieces
+        self._breaks = self._spline.breaks.tolist()
+        polys = (self._spline, self._velocity, self._acceleration)
+        self._all = PiecewiseCubic(breaks=self._spline.breaks, coefficients=np.concatenate(
+            [poly.coefficients for poly in polys], axis=2))
+        self._pieces = self._all.coefficients.transpose(1, 0, 2).copy()
 
     @classmethod
     def from_swing(cls, swing: SwingData) -> SplineTrajectory:
@@ -76,11 +73,10 @@ class SplineTrajectory:
 
     def at(self, time: float) -> np.ndarray:
         """Positions, velocities and accelerations (3, 6) at one time (the live node's N = 1,
-        without scipy's per-call cost): the piece of scipy's interval search, summed from
-        the lowest power up as scipy's PPoly evaluation sums (res += c_m z, z *= dx), so the
-        same operations in the same order as :meth:`positions` and its derivatives (a
-        sample on a joint limit stays on the same side). Outside the knots the end pieces
-        extend, as there."""
+        without numpy's per-call cost): the same piece and the same operations in the same
+        order as :meth:`positions` and its derivatives (``PiecewiseCubic.__call__``), so the
+        same bits (a sample on a joint limit stays on the same side). Outside the knots the
+        end pieces extend, as there."""
         piece = min(max(bisect.bisect_right(self._breaks, time) - 1, 0), len(self._pieces) - 1)
         dx = time - self._breaks[piece]
         c = self._pieces[piece]
@@ -90,9 +86,9 @@ class SplineTrajectory:
     def sample(self, times: np.ndarray) -> JointSamples:
         """Positions, velocities and accelerations at every time of ``times`` (N,)."""
         times = np.asarray(times, dtype=float)
-        return JointSamples(times=times, positions=self.positions(times),
-                            velocities=self.velocities(times),
-                            accelerations=self.accelerations(times))
+        every = self._all(times)  # the three side by side: one interval search, same bits
+        return JointSamples(times=times, positions=every[..., :6], velocities=every[..., 6:12],
+                            accelerations=every[..., 12:])
 
 
 def sample_times(start: float, end: float, period: float) -> np.ndarray:

@@ -306,8 +306,8 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
     def part(name, fn, calls=1000):
         parts[name] = mean_call_us(fn, calls=calls)
 
-    part('spline_eval_3 (scipy)', lambda: (trajectory.positions(t), trajectory.velocities(t),
-                                           trajectory.accelerations(t)))
+    part('spline_eval_3 (one time, vectorized code)', lambda: (
+        trajectory.positions(t), trajectory.velocities(t), trajectory.accelerations(t)))
     part('spline_at (one time)', lambda: trajectory.at(t))
     # trajectory_node's step: a looping 1 kHz swing, blocks of samples computed by the
     # vectorized model; calls span whole blocks, so the block computes are in the mean
