@@ -189,6 +189,33 @@ def test_smoothest_swing_between_two_postures_is_a_straight_line(forehand, arm):
     assert result.cost < 1e-6 * 9.7e5  # of the recorded swing's 9.7e5
 
 
+@pytest.mark.parametrize('seed', [3, 4, 5])
+def test_the_smoothest_swing_does_not_hang_on_the_last_bits(forehand, arm, monkeypatch, seed):
+    """The spline's matrices changed in their last bits (2e-16 relative, as another BLAS or
+    another spline solver rounds them) give the same optimum. Before the objective was
+    rescaled where SLSQP stopped, these seeds stopped it at a cost of 14.4 (knots 0.078 rad
+    off the line), SLSQP's ftol being absolute on the cost over its first value 1.3e8."""
+    import swing_arm_ros.model.optimize as optimize_module
+    rng = np.random.default_rng(seed)
+
+    def nudged(knot_times, times):
+        basis = spline_basis(knot_times, times)
+        return type(basis)(knot_times=basis.knot_times, times=basis.times, **{
+            name: matrix * (1 + 2e-16 * rng.standard_normal(matrix.shape))
+            for name, matrix in (('values', basis.values), ('first', basis.first),
+                                 ('second', basis.second))})
+
+    monkeypatch.setattr(optimize_module, 'spline_basis', nudged)
+    end = forehand.angles_rad[-1] + 0.3
+    result = optimize_swing(_problem(forehand, {'nonsmoothness_segmental_mass': 1.0},
+                                     Bounds(limits=None, impact=None), end), arm)
+    share = (forehand.times - forehand.times[0]) / (forehand.times[-1] - forehand.times[0])
+    line = forehand.angles_rad[0] + np.outer(share, end - forehand.angles_rad[0])
+    assert result.converged
+    np.testing.assert_allclose(result.knot_angles, line, rtol=0, atol=1e-3)
+    assert result.cost < 1e-6 * 9.7e5
+
+
 def test_reachable_speed_bounds_every_swing_in_range(forehand, arm):
     """No knots inside the ranges move the racket centre faster than the bound at impact."""
     trajectory = SplineTrajectory.from_swing(forehand)

@@ -21,9 +21,10 @@ The bounds hold at a set of times that grows until the swing keeps them on a 10 
 **Solver**: scipy's SLSQP with exact gradients: the spline's matrices times the per-sample
 partials of the model's own functions (:mod:`.swing_costs`), batched. The objective is
 divided by its value at the first guess (the recorded knots, clipped into the joint
-ranges) so that the solver sees numbers near 1. Deterministic: the same problem gives the
-same result, bit for bit. A time or iteration limit stops it with the best iterate that
-met the constraints.
+ranges) so that the solver sees numbers near 1, and again by its value where SLSQP
+stopped if that is 1000 times smaller (then SLSQP runs on from there). Deterministic: the
+same problem gives the same result, bit for bit. A time or iteration limit stops it with the
+best iterate that met the constraints.
 """
 
 from __future__ import annotations
@@ -50,6 +51,11 @@ from .trajectory import SplineTrajectory, sample_times
 COST_PERIOD = 0.0035
 #: SLSQP's ftol on the scaled objective.
 SOLVER_TOLERANCE = 1.0e-8
+#: SLSQP runs again from its result, with the objective divided by the value there, when it
+#: stopped below this share of the value it was scaled by: its ftol is absolute on the scaled
+#: objective, so a cost that fell 1000-fold would otherwise stop on a step the size of
+#: rounding (which the last bits of a BLAS product decide).
+RESCALE_BELOW = 1.0e-3
 #: Iterations in all, by default.
 MAX_ITERATIONS = 3000
 #: Step of the fine grid on which the result is checked, s (10 us).
@@ -258,6 +264,7 @@ def optimize_swing(problem: SwingProblem, arm: ArmModel, *, max_seconds: float |
 
     remember(x0)
     converged, message = False, ''
+    rescaled_from: tuple[np.ndarray, str, float] | None = None
     while not state['stopped']:
         constrained = evaluations.constraints_at(x)[0].size > 0
         result = minimize(
@@ -268,9 +275,20 @@ def optimize_swing(problem: SwingProblem, arm: ArmModel, *, max_seconds: float |
             options={'maxiter': max_iterations, 'ftol': SOLVER_TOLERANCE},
             callback=lambda intermediate_result: callback(intermediate_result.x))
         x, message = result.x, str(result.message)
-        remember(x)
-        if state['stopped'] or not result.success:
+        value = remember(x)[0]
+        if state['stopped']:
             break
+        if not result.success:
+            if rescaled_from is None:
+                break
+            # Near the optimum the rescaled problem can be too flat for SLSQP: keep where
+            # it stopped before the rescale.
+            x, message, scale = rescaled_from
+        elif 0 < abs(value) < RESCALE_BELOW * scale:
+            rescaled_from = (x, message, scale)
+            scale = abs(value)
+            continue
+        rescaled_from = None
         missed = missed_times(SplineTrajectory(knot_times, knot_map.knots(x)), knot_times,
                               problem.bounds, arm, check_times)
         if not np.setdiff1d(missed, constraint_times).size:
