@@ -43,7 +43,7 @@ def test_recover_indexes_the_closed_files_of_a_killed_writer(tmp_path):
     writer.sync()  # (a kill would also stop the closer thread; here it finishes first)
     result = recover_bag(path)
     assert result.files == ['bag_0.mcap', 'bag_1.mcap'] and result.message_count == 20
-    assert result.unfinished_parts == ['.part_2']
+    assert result.unfinished_parts == ['.part_2', '.part_3']  # the open one, the next ahead
     with Reader(path) as reader:
         assert reader.message_count == 20
     with pytest.raises(BagError, match='nothing to recover'):

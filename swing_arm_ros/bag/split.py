@@ -7,9 +7,11 @@ into a hidden ``.part_<n>`` directory; once closed its storage file moves to
 ``<bag>_<n>.<ext>`` and its metadata to ``.<bag>_<n>.metadata.yaml``. Closing the writer merges
 those into the bag's ``metadata.yaml``.
 
-Finished parts are closed on one background thread: closing (index, summary, zstd) takes
-some 25 ms, which would otherwise stall the recording callback once a second. An error there
-(a full disk) is raised by the next ``write`` or by ``close``.
+Parts are opened and closed on one background thread: opening one takes some 25 ms (rosbags
+writes each topic's offered QoS as YAML, in pure Python) and closing one (index, summary,
+zstd) as long, which would otherwise stall the recording callback once a second. The next
+part is opened ahead, while the current one fills, so a split only swaps them. An error
+there (a full disk) is raised by the next ``write`` or by ``close``.
 
 If the recorder is killed (SIGKILL, power loss), the bag has no metadata.yaml and the open
 part is lost (rosbags keeps it in memory until it closes). :func:`recover_bag` (``swing-arm
@@ -19,7 +21,7 @@ recover BAG``) builds metadata.yaml from the closed parts, like ``ros2 bag reind
 from __future__ import annotations
 
 import shutil
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,21 +51,33 @@ class SplitBagWriter:
         self._part: SwingBagWriter | None = None
         self._part_start = 0
         self._parts = 0
+        #: The next part, being opened on the closer thread (split files only).
+        self._spare: Future | None = None
         self._closer = ThreadPoolExecutor(max_workers=1, thread_name_prefix='bag_part_closer')
         self._closing: list[Future] = []
         self.counts: dict[str, int] = {}
         self.closed = False
 
     def open(self) -> SplitBagWriter:
-        self._begin_part()
+        self._part = self._open_part(0)
+        self.counts = {topic: 0 for topic in self._part.counts}
+        self._part_start = None
+        self._open_spare()
         return self
 
+    def _open_part(self, index: int) -> SwingBagWriter:
+        return SwingBagWriter(self.path / _PART.format(index=index), **self._options).open()
+
+    def _open_spare(self) -> None:
+        if self._split_ns:
+            self._spare = self._closer.submit(self._open_part, self._parts + 1)
+
     def _begin_part(self) -> None:
-        self._part = SwingBagWriter(self.path / _PART.format(index=self._parts),
-                                    **self._options).open()
-        if not self.counts:
-            self.counts = {topic: 0 for topic in self._part.counts}
+        """The spare becomes the open part (opened up to ``split_seconds`` ago)."""
+        spare, self._spare = self._spare, None
+        self._part = spare.result()
         self._part_start = None
+        self._open_spare()
 
     def _end_part(self) -> None:
         part, self._part = self._part, None
@@ -81,10 +95,23 @@ class SplitBagWriter:
                 produced.rename(self.path / f'{name}_{index}{produced.suffix}')
         part.path.rmdir()
 
+    @staticmethod
+    def _discard(spare: Future) -> None:
+        """Remove the spare part, empty (on the closer thread, after its own opening)."""
+        try:
+            part = spare.result()
+        except OSError:
+            return  # it never opened: the error that matters is the open part's
+        part.close()
+        shutil.rmtree(part.path)
+
     def sync(self) -> None:
-        """Wait until every finished part is closed and in place (the open one stays open)."""
+        """Wait until every finished part is closed and in place and the next one is open
+        (the open one stays open)."""
         for future in list(self._closing):
             future.result()
+        if self._spare is not None:
+            wait([self._spare])  # its error, if any, is the next split's
         self._raise_closing_errors()
 
     def _raise_closing_errors(self) -> None:
@@ -112,6 +139,9 @@ class SplitBagWriter:
         self.closed = True
         if self._part is not None:
             self._end_part()
+        if self._spare is not None:
+            spare, self._spare = self._spare, None
+            self._closing.append(self._closer.submit(self._discard, spare))
         self._closer.shutdown(wait=True)
         self._raise_closing_errors()
         write_merged_metadata(self.path)

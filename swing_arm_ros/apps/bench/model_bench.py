@@ -382,20 +382,25 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
 
 
 def _split_bag_close_ms(path: Path, data: bytes) -> float:
-    """The longest single write of a 1 kHz, 5-topic second into metrics_node's split bag: the
-    write that closes a part (every ``split_seconds``) stalls the recorder's callback."""
+    """The longest single write of 1.2 s of 1 kHz, 5-topic samples into metrics_node's split
+    bag, paced at 1 kHz as a live recorder is (the closer thread opens and closes parts
+    while the callback waits for the next message): a split, or a chunk's compression,
+    stalls the recorder's callback for that long."""
     from ...bag.split import SplitBagWriter
     from ...messages import topics
 
     writer = SplitBagWriter(path, split_seconds=1.0).open()
     worst = 0.0
     start = time.time_ns()
+    paced = time.perf_counter()
     try:
         for i in range(1_200):
             for topic in topics.SAMPLE_TOPICS:
                 began = time.perf_counter()
                 writer.write(topic, start + i * 1_000_000, data)
                 worst = max(worst, time.perf_counter() - began)
+            paced += 0.001
+            time.sleep(max(0.0, paced - time.perf_counter()))
     finally:
         writer.close()
     return worst * 1e3

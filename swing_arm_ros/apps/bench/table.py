@@ -250,9 +250,10 @@ def format_report(results: dict[str, Any]) -> str:
         out.append('\n' + markdown_table(['node', 'us per sample', 'made of'], [
             [k, _fmt(v, 1), work['notes'][k]] for k, v in work['per_sample_us'].items()]))
         if work.get('split_bag_close_ms') is not None:
-            out.append(f'\nThe recorder\'s split bag closes a file every second: that write '
-                       f'takes {work["split_bag_close_ms"]:.1f} ms (1 kHz, 5 topics), a stall '
-                       'every sample behind it waits out.')
+            out.append(f'\nThe recorder\'s split bag opens and closes a file every second, '
+                       'on a thread of its own: the longest single write of 1.2 s at 1 kHz '
+                       f'(5 topics) took {work["split_bag_close_ms"]:.1f} ms, a stall every '
+                       'sample behind it waits out.')
     live = results.get('live')
     if live:
         out.append(f'\n**Live** ({live["duration_s"]:g} s per run, {live["search_duration_s"]:g} '
