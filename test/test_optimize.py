@@ -176,7 +176,7 @@ def test_least_displacement_with_a_moved_end_is_the_least_squares_solution(foreh
     np.testing.assert_array_equal(result.knot_angles[-1], end)
 
 
-def test_smoothest_swing_between_two_postures_is_a_straight_line(forehand, arm):
+def _assert_smoothest_swing_is_the_straight_line(forehand, arm):
     """Cost: integral of sum w (d2q/dt2)^2 with both ends fixed; zero only for a spline
     linear in time, so the knots lie on the line between the two postures."""
     end = forehand.angles_rad[-1] + 0.3
@@ -187,6 +187,10 @@ def test_smoothest_swing_between_two_postures_is_a_straight_line(forehand, arm):
     assert result.converged
     np.testing.assert_allclose(result.knot_angles, line, rtol=0, atol=1e-3)
     assert result.cost < 1e-6 * 9.7e5  # of the recorded swing's 9.7e5
+
+
+def test_smoothest_swing_between_two_postures_is_a_straight_line(forehand, arm):
+    _assert_smoothest_swing_is_the_straight_line(forehand, arm)
 
 
 @pytest.mark.parametrize('seed', [3, 4, 5])
@@ -206,14 +210,7 @@ def test_the_smoothest_swing_does_not_hang_on_the_last_bits(forehand, arm, monke
                                  ('second', basis.second))})
 
     monkeypatch.setattr(optimize_module, 'spline_basis', nudged)
-    end = forehand.angles_rad[-1] + 0.3
-    result = optimize_swing(_problem(forehand, {'nonsmoothness_segmental_mass': 1.0},
-                                     Bounds(limits=None, impact=None), end), arm)
-    share = (forehand.times - forehand.times[0]) / (forehand.times[-1] - forehand.times[0])
-    line = forehand.angles_rad[0] + np.outer(share, end - forehand.angles_rad[0])
-    assert result.converged
-    np.testing.assert_allclose(result.knot_angles, line, rtol=0, atol=1e-3)
-    assert result.cost < 1e-6 * 9.7e5
+    _assert_smoothest_swing_is_the_straight_line(forehand, arm)
 
 
 def test_reachable_speed_bounds_every_swing_in_range(forehand, arm):
