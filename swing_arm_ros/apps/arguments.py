@@ -6,45 +6,41 @@ import argparse
 import math
 
 
+def _parsed(text: str, kind: type = float) -> float:
+    """``text`` as a float (or ``kind``), or one line saying it is not one."""
+    try:
+        return kind(text)
+    except ValueError:
+        noun = 'a whole number' if kind is int else 'a number'
+        raise argparse.ArgumentTypeError(f'{text!r} is not {noun}') from None
+
+
+def _checked(value, ok: bool, wanted: str, text: str):
+    if not ok:
+        raise argparse.ArgumentTypeError(f'must be {wanted}, got {text}')
+    return value
+
+
 def positive_float(text: str) -> float:
     """A finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not value > 0 or value == float('inf'):
-        raise argparse.ArgumentTypeError(f'must be a positive number, got {text}')
-    return value
+    value = _parsed(text)
+    return _checked(value, value > 0 and value != float('inf'), 'a positive number', text)
 
 
 def seconds(text: str) -> float:
     """A finite number of seconds >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f'must be a number of seconds >= 0, got {text}')
-    return value
+    value = _parsed(text)
+    return _checked(value, math.isfinite(value) and value >= 0, 'a number of seconds >= 0',
+                    text)
 
 
 def finite_seconds(text: str) -> float:
     """A finite number of seconds (any sign)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f'must be a finite number of seconds, got {text}')
-    return value
+    value = _parsed(text)
+    return _checked(value, math.isfinite(value), 'a finite number of seconds', text)
 
 
 def positive_int(text: str) -> int:
     """A whole number >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a whole number') from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f'must be at least 1, got {text}')
-    return value
+    value = _parsed(text, int)
+    return _checked(value, value >= 1, 'at least 1', text)
