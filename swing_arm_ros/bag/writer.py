@@ -1,8 +1,9 @@
 """Writing the pipeline's topics to a rosbag2 bag (MCAP storage, metadata version 9).
 
-:class:`SwingBagWriter` is a context manager over rosbags' Writer that registers the
-pipeline's topics with their offered QoS, writes CDR bytes as they are, counts them, and
-always closes the bag (a rosbags bag that is not closed has no metadata.yaml and is lost).
+:class:`SwingBagWriter` is a context manager over rosbags' Writer (with the cheaper
+per-message write of :mod:`.mcap_storage`) that registers the pipeline's topics with their
+offered QoS, writes CDR bytes as they are, counts them, and always closes the bag (a rosbags
+bag that is not closed has no metadata.yaml and is lost).
 
 Formats (keyword options of :class:`SwingBagWriter`):
 
@@ -33,12 +34,13 @@ from types import TracebackType
 
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin
 from rosbags.rosbag2.errors import WriterError
 
 from ..errors import BagError
 from ..messages.cdr import TYPESTORE
 from ..messages.topics import TOPICS, TopicSpec, namespaced
+from .mcap_storage import BagWriter
 
 #: rmw's "infinite" duration, as ``ros2 bag record`` writes it for default QoS durations.
 _INFINITE = QosTime(sec=9223372036, nsec=854775807)
@@ -156,7 +158,7 @@ class SwingBagWriter:
         self.version = version
         self.ros_distro = ros_distro
         self.compression = compression if storage == 'mcap' else 'none'
-        self._writer = Writer(self.path, version=version, storage_plugin=STORAGES[storage])
+        self._writer = BagWriter(self.path, version=version, storage_plugin=STORAGES[storage])
         if self.compression == 'zstd':
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._writer.set_custom_data('recorded_by', _recorded_by())

@@ -1,0 +1,96 @@
+"""The bag writer's cheaper per-message write (bag/mcap_storage.py) writes what rosbags writes,
+byte for byte, and refuses what rosbags refuses."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+from rosbags.rosbag2.errors import WriterError
+
+from swing_arm_ros.bag.mcap_storage import BagWriter
+from swing_arm_ros.messages import topics
+from swing_arm_ros.messages.cdr import TYPESTORE
+
+_TOPICS = (topics.JOINT_STATES, topics.JOINT_TRAJECTORY, topics.POSES, topics.METRICS,
+           topics.TF)
+
+
+def _type(name: str) -> str:
+    return topics.TOPIC_BY_NAME[name].msgtype
+
+
+def _write_bag(writer_class: type[Writer], path, storage: StoragePlugin,
+               compression: CompressionMode, seed: int) -> list[tuple[str, int, bytes]]:
+    """Messages of varied sizes on five topics (two of one type), timestamps partly out of
+    order, bytes and memoryviews, enough to fill several 1 MiB chunks; returns them."""
+    rng = random.Random(seed)
+    writer = writer_class(path, version=9, storage_plugin=storage)
+    if compression != CompressionMode.NONE:
+        writer.set_compression(compression, CompressionFormat.ZSTD)
+    written = []
+    with writer:
+        connections = [writer.add_connection(name, _type(name), typestore=TYPESTORE)
+                       for name in _TOPICS]
+        connections.append(writer.add_connection('/other/joint_states',
+                                                 _type(topics.JOINT_STATES),
+                                                 typestore=TYPESTORE))
+        stamp = 1_700_000_000_000_000_000
+        for n in range(15000):
+            connection = rng.choice(connections)
+            stamp += rng.randrange(0, 1_000_000)
+            at = stamp - rng.randrange(0, 50_000_000) if n % 7 == 0 else stamp
+            data = rng.randbytes(rng.randrange(0, 400))
+            writer.write(connection, at, memoryview(data) if n % 3 == 0 else data)
+            written.append((connection.topic, at, data))
+    return written
+
+
+@pytest.mark.parametrize('compression', [CompressionMode.STORAGE, CompressionMode.NONE])
+def test_mcap_files_equal_rosbags_own_byte_for_byte(tmp_path, compression):
+    ours, theirs = tmp_path / 'ours' / 'bag', tmp_path / 'theirs' / 'bag'
+    written = _write_bag(BagWriter, ours, StoragePlugin.MCAP, compression, seed=3)
+    _write_bag(Writer, theirs, StoragePlugin.MCAP, compression, seed=3)
+    ours_file, theirs_file = (p / 'bag.mcap' for p in (ours, theirs))
+    if compression == CompressionMode.NONE:
+        assert ours_file.stat().st_size > 3 * 2**20  # chunks of 1 MiB: several closed
+    assert ours_file.read_bytes() == theirs_file.read_bytes()
+    assert (ours / 'metadata.yaml').read_text() == (theirs / 'metadata.yaml').read_text()
+    with Reader(ours) as reader:
+        read = [(c.topic, t, bytes(d)) for c, t, d in reader.messages()]
+    assert sorted(read, key=lambda m: m[1]) == sorted(written, key=lambda m: m[1])
+
+
+def test_sqlite3_bags_read_back_the_same(tmp_path):
+    ours, theirs = tmp_path / 'ours' / 'bag', tmp_path / 'theirs' / 'bag'
+    written = _write_bag(BagWriter, ours, StoragePlugin.SQLITE3, CompressionMode.NONE, seed=5)
+    _write_bag(Writer, theirs, StoragePlugin.SQLITE3, CompressionMode.NONE, seed=5)
+    assert (ours / 'metadata.yaml').read_text() == (theirs / 'metadata.yaml').read_text()
+    with Reader(ours) as reader:
+        read = [(c.topic, t, bytes(d)) for c, t, d in reader.messages()]
+    assert read == sorted(written, key=lambda m: m[1])
+
+
+def test_message_compression_is_rosbags_own(tmp_path):
+    ours, theirs = tmp_path / 'ours' / 'bag', tmp_path / 'theirs' / 'bag'
+    _write_bag(BagWriter, ours, StoragePlugin.MCAP, CompressionMode.MESSAGE, seed=7)
+    _write_bag(Writer, theirs, StoragePlugin.MCAP, CompressionMode.MESSAGE, seed=7)
+    assert (ours / 'bag.mcap').read_bytes() == (theirs / 'bag.mcap').read_bytes()
+
+
+def test_unknown_connections_and_a_closed_bag_are_refused(tmp_path):
+    other = Writer(tmp_path / 'other', version=9, storage_plugin=StoragePlugin.MCAP)
+    writer = BagWriter(tmp_path / 'bag', version=9, storage_plugin=StoragePlugin.MCAP)
+    with other, writer:
+        foreign = other.add_connection('/x', _type(topics.TF), typestore=TYPESTORE)
+        foreign_second = other.add_connection('/y', _type(topics.TF), typestore=TYPESTORE)
+        ours = writer.add_connection('/y', _type(topics.TF), typestore=TYPESTORE)
+        writer.write(ours, 1, b'\0' * 8)
+        with pytest.raises(WriterError, match='unknown connection'):
+            writer.write(foreign_second, 2, b'\0' * 8)  # id 2: beyond our one connection
+        with pytest.raises(WriterError, match='unknown connection'):
+            writer.write(foreign, 3, b'\0' * 8)  # id 1, but another topic
+    assert writer.counts == {1: 1}
+    with pytest.raises(WriterError, match='not opened'):
+        BagWriter(tmp_path / 'never', version=9).write(ours, 4, b'')
