@@ -7,9 +7,9 @@ fixed offsets. A :class:`CdrTemplate` is made once by rosbags' own serializer, f
 message whose variable fields hold random marker values; the offsets of those values in the
 bytes are found by search (each must occur exactly as often as the slot says, and a block
 of doubles must be contiguous), so the layout is rosbags', not a second hand-written
-serializer. Filling it is a copy of the frame and one ``struct.pack_into`` per slot:
-microseconds instead of building message objects (tests compare the bytes with rosbags'
-for random values). :meth:`CdrTemplate.fill_rows` fills N messages at once, one numpy copy
+serializer. Filling it is one ``struct.pack`` of the whole message (the fixed stretches
+passed as bytes between the numbers): microseconds instead of building message objects
+(tests compare the bytes with rosbags' for random values). :meth:`CdrTemplate.fill_rows` fills N messages at once, one numpy copy
 per slot: a whole block of a swing's samples for well under a microsecond each.
 
 Reading works the other way round (:meth:`CdrTemplate.read`): bytes of exactly the
@@ -116,23 +116,27 @@ class CdrTemplate:
                               zip(self.slots, self._slot_offsets)
                               for packer, offset in self._places
                               if packer is s.struct and offset != first)
+        # The whole message as one struct: each place's numbers, and before each the fixed
+        # bytes since the last place (``'Ns'``, passed as they are); ``fill`` packs it once.
+        owner = [k for k, slot in enumerate(self.slots) for _ in range(slot.count)]
+        recipe, fmt, position = [], '<', 0
+        for (packer, offset), k in sorted(zip(self._places, owner), key=lambda p: p[0][1]):
+            recipe.append((self.frame[position:offset], k))
+            fmt += f'{offset - position}s{packer.format[1:]}'
+            position = offset + packer.size
+        self._recipe = tuple(recipe)
+        self._tail = self.frame[position:]
+        self._whole = struct.Struct(f'{fmt}{self.size - position}s')
 
     def fill(self, *values: Sequence[Any]) -> bytes:
         """The message's bytes with slot ``k`` holding ``values[k]`` (a sequence of numbers;
         repeated slots are written at every place)."""
-        out = bytearray(self.frame)
-        places = self._places
-        if len(places) == len(values):
-            for (packer, offset), group in zip(places, values):
-                packer.pack_into(out, offset, *group)
-        else:
-            index = 0
-            for slot, group in zip(self.slots, values):
-                for _ in range(slot.count):
-                    packer, offset = places[index]
-                    packer.pack_into(out, offset, *group)
-                    index += 1
-        return bytes(out)
+        args: list = []
+        for fixed, k in self._recipe:
+            args.append(fixed)
+            args += values[k]
+        args.append(self._tail)
+        return self._whole.pack(*args)
 
     def fill_rows(self, *columns: Any) -> np.ndarray:
         """:meth:`fill` of N messages at once: ``columns[k]`` holds slot ``k``'s values of
