@@ -46,6 +46,10 @@ def test_posture_kinematics_equals_the_batch(arm):
         _close(one.points, batch.positions[i].ravel())
         _close(one.quaternions, quaternions[i].ravel())
         _close(one.motion, motion[i])
+        poses = np.concatenate([batch.positions[i], quaternions[i]], axis=1).ravel()
+        _close(one.poses, poses)
+        assert one.poses == [v for k in range(4) for v in (*one.points[3 * k:3 * k + 3],
+                                                           *one.quaternions[4 * k:4 * k + 4])]
 
 
 @pytest.mark.parametrize('arm', ARMS)

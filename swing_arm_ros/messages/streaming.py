@@ -243,9 +243,7 @@ class KinematicsStep:
             markers = arm_markers(sample.stamp_ns, points, quaternions[12:16],
                                   self._trail, self.style)
         self.samples += 1
-        poses = cdr.pose_array_values(sample.stamp_ns, [
-            v for i in range(4) for v in (*points[3 * i:3 * i + 3],
-                                          *quaternions[4 * i:4 * i + 4])])
+        poses = cdr.pose_array_values(sample.stamp_ns, kin.poses)
         return poses, cdr.named_scalars(sample.stamp_ns, POINT_MOTION_NAMES, motion), markers
 
 

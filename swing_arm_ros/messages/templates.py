@@ -9,8 +9,9 @@ bytes are found by search (each must occur exactly as often as the slot says, an
 of doubles must be contiguous), so the layout is rosbags', not a second hand-written
 serializer. Filling it is one ``struct.pack`` of the whole message (the fixed stretches
 passed as bytes between the numbers): microseconds instead of building message objects
-(tests compare the bytes with rosbags' for random values). :meth:`CdrTemplate.fill_rows` fills N messages at once, one numpy copy
-per slot: a whole block of a swing's samples for well under a microsecond each.
+(tests compare the bytes with rosbags' for random values). :meth:`CdrTemplate.fill_rows`
+fills N messages at once, one numpy copy per slot: a whole block of a swing's samples for
+well under a microsecond each.
 
 Reading works the other way round (:meth:`CdrTemplate.read`): bytes of exactly the
 template's length whose fixed bytes all equal the frame's are unpacked at the slots; any
@@ -20,6 +21,7 @@ caller decodes it with rosbags as before.
 
 from __future__ import annotations
 
+import operator
 import random
 import struct
 from typing import Any, Callable, Sequence
@@ -82,8 +84,6 @@ class CdrTemplate:
         markers = [slot.markers(rng) for slot in slots]
         frame = bytes(build(*markers))
         self._places: list[tuple[struct.Struct, int]] = []  # (struct, offset) per write
-        self._slot_offsets: list[int] = []  # the first offset of each slot (for reading)
-        covered: list[tuple[int, int]] = []
         for slot, values in zip(slots, markers):
             packed = slot.struct.pack(*values)
             offsets, start = [], 0
@@ -93,40 +93,38 @@ class CdrTemplate:
             if len(offsets) != slot.count:
                 raise LayoutError(f'slot {slot.struct.format} found {len(offsets)} times, '
                                   f'expected {slot.count}')
-            self._slot_offsets.append(offsets[0])
             for offset in offsets:
                 self._places.append((slot.struct, offset))
-                covered.append((offset, offset + slot.struct.size))
         self.frame = frame
         self.size = len(frame)
         self.slots = tuple(slots)
-        # The fixed stretches between slots, for recognising a message of this layout.
-        covered.sort()
-        fixed, position = [], 0
-        for begin, end in covered:
-            if begin > position:
-                fixed.append((position, begin))
-            position = max(position, end)
-        if position < self.size:
-            fixed.append((position, self.size))
-        self._fixed = tuple((begin, end, frame[begin:end]) for begin, end in fixed)
-        self._writes = tuple((s.struct, offset) for s, offset in zip(self.slots,
-                                                                      self._slot_offsets))
-        self._repeats = tuple((s.struct, first, offset) for s, first in
-                              zip(self.slots, self._slot_offsets)
-                              for packer, offset in self._places
-                              if packer is s.struct and offset != first)
         # The whole message as one struct: each place's numbers, and before each the fixed
-        # bytes since the last place (``'Ns'``, passed as they are); ``fill`` packs it once.
+        # bytes since the last place ('Ns'). ``fill`` packs it once, passing the fixed bytes
+        # as they are; ``read`` unpacks it once and compares them.
         owner = [k for k, slot in enumerate(self.slots) for _ in range(slot.count)]
         recipe, fmt, position = [], '<', 0
+        fixed_items, first_items, repeats, item = [], {}, [], 0
         for (packer, offset), k in sorted(zip(self._places, owner), key=lambda p: p[0][1]):
-            recipe.append((self.frame[position:offset], k))
+            if offset < position:
+                raise LayoutError(f'slot {packer.format} overlaps another at byte {offset}')
+            recipe.append((frame[position:offset], k))
             fmt += f'{offset - position}s{packer.format[1:]}'
+            fixed_items.append(item)
+            items = (item + 1, item + 1 + len(_codes(packer.format[1:])))
+            if k in first_items:
+                repeats.append((first_items[k], items))
+            else:
+                first_items[k] = items
+            item = items[1]
             position = offset + packer.size
+        fixed_items.append(item)
         self._recipe = tuple(recipe)
-        self._tail = self.frame[position:]
+        self._tail = frame[position:]
         self._whole = struct.Struct(f'{fmt}{self.size - position}s')
+        self._fixed_items = operator.itemgetter(*fixed_items)
+        self._fixed_values = tuple(f for f, _ in recipe) + (self._tail,)
+        self._slot_items = tuple(slice(*first_items[k]) for k in range(len(self.slots)))
+        self._repeat_items = tuple((slice(*a), slice(*b)) for a, b in repeats)
 
     def fill(self, *values: Sequence[Any]) -> bytes:
         """The message's bytes with slot ``k`` holding ``values[k]`` (a sequence of numbers;
@@ -170,11 +168,10 @@ class CdrTemplate:
         None. A repeated slot must hold the same values at every place."""
         if len(data) != self.size:
             return None
-        data = bytes(data)
-        for begin, end, fixed in self._fixed:
-            if data[begin:end] != fixed:
+        values = self._whole.unpack_from(data)
+        if self._fixed_items(values) != self._fixed_values:
+            return None
+        for first, other in self._repeat_items:
+            if values[first] != values[other]:
                 return None
-        for packer, first, offset in self._repeats:
-            if packer.unpack_from(data, first) != packer.unpack_from(data, offset):
-                return None
-        return [packer.unpack_from(data, offset) for packer, offset in self._writes]
+        return [values[items] for items in self._slot_items]

@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Hashable, Mapping
 
 import numpy as np
 
@@ -144,6 +144,19 @@ class ArmModel:
         except KeyError:
             raise ArmModelError(f'unknown weight set {name!r}; known: '
                                 f'{", ".join(self.weight_sets)}') from None
+
+    def derived(self, key: Hashable, make: Callable[[ArmModel], Any]) -> Any:
+        """``make(self)``, made once per arm and ``key`` and kept on the arm (its fields are
+        frozen): the constants a single-sample path needs every sample, found in a dict
+        lookup instead of being rebuilt or looked up by every value."""
+        cache = self.__dict__.get('_derived')
+        if cache is None:
+            cache = self.__dict__['_derived'] = {}  # frozen: __setattr__ is refused
+        try:
+            return cache[key]
+        except KeyError:
+            value = cache[key] = make(self)
+            return value
 
     def validated(self) -> ArmModel:
         """Return self after checking every value; raise ArmModelError naming the first bad one."""

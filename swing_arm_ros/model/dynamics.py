@@ -266,7 +266,11 @@ def _inverse_dynamics(positions: np.ndarray, velocities: np.ndarray,
 
 def _link_constants(arm: ArmModel) -> tuple[float, tuple, tuple, tuple]:
     """(gravity, masses, centres of mass in the link frames, inertias) as Python floats,
-    cached on the arm's own values: a live node's every sample has the same arm."""
+    kept on the arm (:meth:`ArmModel.derived`): a live node's every sample has the same arm."""
+    return arm.derived(_link_constants, _arm_link_constants)
+
+
+def _arm_link_constants(arm: ArmModel) -> tuple[float, tuple, tuple, tuple]:
     return _constants(arm.gravity, (arm.upper_arm_mass, arm.lower_arm_mass,
                                     arm.hand_racket_mass),
                       (arm.upper_arm_length, arm.lower_arm_length, arm.hand_racket_length),

@@ -192,6 +192,12 @@ def _row_constants(table: tuple, l1: float, l2: float,
     return tuple(rows), tuple(j for j, _ in joint_rows), np.array(offsets), tuple(offsets)
 
 
+def _chain_constants(table: tuple, arm: ArmModel) -> tuple:
+    """:func:`_row_constants` of ``arm``'s lengths and its shoulder height (float)."""
+    return _row_constants(table, float(arm.upper_arm_length), float(arm.lower_arm_length),
+                          float(arm.hand_racket_length)) + (float(arm.shoulder_height),)
+
+
 class ChainFrames(NamedTuple):
     """Per frame 0..len(rows) of a DH table, as 3-tuples of components (floats or (N,)
     arrays): axes (x, y, z), origin, origin velocity and acceleration, angular velocity and
@@ -364,9 +370,8 @@ def chain_frames(positions: np.ndarray, arm: ArmModel, *,
     arithmetic, the same bits). The shared first step of :func:`arm_kinematics` and of the
     inverse dynamics (:mod:`.dynamics`), which need the frames' angular motion as well.
     """
-    rows, joints, offsets, offset_list = _row_constants(
-        table, float(arm.upper_arm_length), float(arm.lower_arm_length),
-        float(arm.hand_racket_length))
+    rows, joints, offsets, offset_list, shoulder_height = arm.derived(
+        (_chain_constants, table), functools.partial(_chain_constants, table))
     q_list = _posture_list(positions)
     if q_list is None:
         q = _as_batch(positions)
@@ -391,7 +396,7 @@ def chain_frames(positions: np.ndarray, arm: ArmModel, *,
             if accelerations is not None:
                 qdd = np.ascontiguousarray(_as_batch(accelerations).T)
     chain = _chain_one if scalar else _chain
-    frames = chain(rows, cos_theta, sin_theta, qd, qdd, float(arm.shoulder_height))
+    frames = chain(rows, cos_theta, sin_theta, qd, qdd, shoulder_height)
     return frames, n, scalar
 
 
@@ -425,11 +430,13 @@ class PostureKinematics(NamedTuple):
     """:func:`arm_kinematics`, :meth:`ArmKinematics.quaternions` and :func:`point_motion` of
     one posture as Python floats (the live kinematics node's N = 1): ``points`` the four
     joint points (12 values, x y z of each), ``quaternions`` their orientations (16, x y z w
-    of each), ``motion`` the six values of :data:`POINT_MOTION_NAMES`."""
+    of each), ``motion`` the six values of :data:`POINT_MOTION_NAMES`, ``poses`` the points
+    and orientations interleaved as a PoseArray holds them (28, x y z qx qy qz qw of each)."""
 
     points: list
     quaternions: list
     motion: list
+    poses: list
 
 
 def posture_kinematics(positions, velocities, accelerations, arm: ArmModel) -> PostureKinematics:
@@ -437,14 +444,15 @@ def posture_kinematics(positions, velocities, accelerations, arm: ArmModel) -> P
     same chain as :func:`arm_kinematics` without the (N, ...) arrays (tested against it)."""
     frames, _, _ = chain_frames(positions, arm, velocities=velocities,
                                 accelerations=accelerations)
-    points = [c for f in ORIGIN_FRAMES for c in frames.origins[f]]
-    quaternions = [c for f in POINT_FRAMES
-                   for c in _quaternion_scalar(*_rotation_items(frames.axes[f]))]
+    origins, axes = frames.origins, frames.axes
+    p0, p1, p2, p3 = (origins[f] for f in ORIGIN_FRAMES)
+    q0, q1, q2, q3 = (_quaternion_scalar(*_rotation_items(axes[f])) for f in POINT_FRAMES)
     speeds = [math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
               for v in (frames.velocities[f] for f in ORIGIN_FRAMES[1:])]
     magnitudes = [math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
                   for a in (frames.accelerations[f] for f in ORIGIN_FRAMES[1:])]
-    return PostureKinematics(points, quaternions, speeds + magnitudes)
+    return PostureKinematics([*p0, *p1, *p2, *p3], [*q0, *q1, *q2, *q3], speeds + magnitudes,
+                             [*p0, *q0, *p1, *q1, *p2, *q2, *p3, *q3])
 
 
 def joint_point_positions(positions: np.ndarray, arm: ArmModel) -> np.ndarray:
