@@ -76,3 +76,19 @@ def test_an_empty_arm_file_is_the_papers_arm_and_a_directory_is_refused(tmp_path
     assert load_arm_model(empty) == ArmModel()
     with pytest.raises(ArmModelError, match=f'{tmp_path}: cannot be read: Is a directory'):
         load_arm_model(tmp_path)
+
+
+def test_derived_values_are_made_once_per_arm_and_key_and_not_shared():
+    made = []
+
+    def lengths(arm):
+        made.append(arm)
+        return (arm.upper_arm_length, arm.lower_arm_length)
+    arm, other = ArmModel(), ArmModel().replace(upper_arm_length=0.3)
+    assert arm.derived('lengths', lengths) == (0.2804, 0.3069)
+    assert arm.derived('lengths', lengths) == (0.2804, 0.3069)
+    assert other.derived('lengths', lengths) == (0.3, 0.3069)
+    assert arm.derived('other key', lengths) == (0.2804, 0.3069)
+    assert made == [arm, other, arm]
+    assert arm == ArmModel() and repr(arm) == repr(ArmModel())  # the cache is no field
+    assert ArmModel().replace(upper_arm_length=0.3).derived('lengths', lengths)[0] == 0.3

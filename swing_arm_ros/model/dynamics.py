@@ -37,6 +37,7 @@ import numpy as np
 
 from .arm_model import ArmModel
 from .kinematics import DH_TABLE, chain_frames
+from .vectors import add, cross, dot, in_frame, in_world, sub, times_matrix
 
 #: The DH frames the three links are attached to (upper arm, lower arm, hand-racket).
 LINK_FRAMES = (3, 5, 7)
@@ -57,53 +58,6 @@ class ArmDynamics:
     @property
     def total_energy(self) -> np.ndarray:
         return self.kinetic_energy + self.potential_energy
-
-
-# Vectors are 3-tuples of components, floats (N = 1) or (N,) arrays, as in .kinematics.
-
-def _cross(a: tuple, b: tuple) -> tuple:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _add(a: tuple, b: tuple) -> tuple:
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def _sub(a: tuple, b: tuple) -> tuple:
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-def _dot(a: tuple, b: tuple):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _in_world(local: tuple, axes: tuple) -> tuple:
-    """A vector given in a frame (components along its axes) in world components; terms with
-    a zero constant component are skipped."""
-    out = None
-    for k, axis in zip(local, axes):
-        if isinstance(k, float) and k == 0.0:
-            continue
-        term = (k * axis[0], k * axis[1], k * axis[2])
-        out = term if out is None else _add(out, term)
-    return out if out is not None else (0.0, 0.0, 0.0)
-
-
-def _in_frame(world: tuple, axes: tuple) -> tuple:
-    """A world vector's components along a frame's axes."""
-    return (_dot(world, axes[0]), _dot(world, axes[1]), _dot(world, axes[2]))
-
-
-def _times_matrix(matrix: tuple, vector: tuple) -> tuple:
-    """A constant 3x3 matrix (rows of floats) times a vector; zero entries are skipped."""
-    out = []
-    for row in matrix:
-        total = 0.0
-        for coefficient, component in zip(row, vector):
-            if coefficient != 0.0:
-                total = total + coefficient * component
-        out.append(total)
-    return tuple(out)
 
 
 #: Samples per block of the batch path: a block's (N,) temporaries stay in the CPU's cache.
@@ -229,19 +183,19 @@ def _inverse_dynamics(positions: np.ndarray, velocities: np.ndarray,
     kinetic = potential = 0.0
     for link, frame in enumerate(LINK_FRAMES):
         frame_axes, mass, inertia = axes[frame], masses[link], inertias[link]
-        offset = _in_world(centres[link], frame_axes)  # from the frame origin to the centre
-        com_world[frame] = _add(origins[frame], offset)
+        offset = in_world(centres[link], frame_axes)  # from the frame origin to the centre
+        com_world[frame] = add(origins[frame], offset)
         omega, alpha = frames.angular_velocities[frame], frames.angular_accelerations[frame]
-        w_r = _cross(omega, offset)
-        a_c = _add(_add(frames.accelerations[frame], _cross(alpha, offset)), _cross(omega, w_r))
+        w_r = cross(omega, offset)
+        a_c = add(add(frames.accelerations[frame], cross(alpha, offset)), cross(omega, w_r))
         forces[frame] = (mass * a_c[0], mass * a_c[1], mass * (a_c[2] + gravity))
-        omega_local = _in_frame(omega, frame_axes)
-        i_omega = _times_matrix(inertia, omega_local)
-        euler = _add(_times_matrix(inertia, _in_frame(alpha, frame_axes)),
-                     _cross(omega_local, i_omega))
-        moments[frame] = _in_world(euler, frame_axes)
-        v_c = _add(frames.velocities[frame], w_r)
-        kinetic = kinetic + 0.5 * (mass * _dot(v_c, v_c) + _dot(omega_local, i_omega))
+        omega_local = in_frame(omega, frame_axes)
+        i_omega = times_matrix(inertia, omega_local)
+        euler = add(times_matrix(inertia, in_frame(alpha, frame_axes)),
+                    cross(omega_local, i_omega))
+        moments[frame] = in_world(euler, frame_axes)
+        v_c = add(frames.velocities[frame], w_r)
+        kinetic = kinetic + 0.5 * (mass * dot(v_c, v_c) + dot(omega_local, i_omega))
         potential = potential + mass * gravity * com_world[frame][2]
     # Backward, from the racket inwards: (force, moment) is the wrench frame k applies to
     # everything beyond it, about o_k; moved to o_{k-1} and with link k added, it is frame
@@ -250,14 +204,14 @@ def _inverse_dynamics(positions: np.ndarray, velocities: np.ndarray,
     torques: list = [None] * 6
     for k in range(len(DH_TABLE), 0, -1):
         if origins[k] is not origins[k - 1]:  # the row moves the origin (a or d not 0)
-            moment = _add(moment, _cross(_sub(origins[k], origins[k - 1]), force))
+            moment = add(moment, cross(sub(origins[k], origins[k - 1]), force))
         if k in forces:
-            reach = _sub(com_world[k], origins[k - 1])
-            force = _add(force, forces[k])
-            moment = _add(_add(moment, moments[k]), _cross(reach, forces[k]))
+            reach = sub(com_world[k], origins[k - 1])
+            force = add(force, forces[k])
+            moment = add(add(moment, moments[k]), cross(reach, forces[k]))
         joint = DH_TABLE[k - 1][0]
         if joint is not None:
-            torques[joint] = _dot(axes[k - 1][2], moment)
+            torques[joint] = dot(axes[k - 1][2], moment)
     return ArmDynamics(torques=_stack(torques, n, scalar), shoulder_force=_stack(force, n, scalar),
                        shoulder_moment=_stack(moment, n, scalar),
                        kinetic_energy=_column(kinetic, n, scalar),

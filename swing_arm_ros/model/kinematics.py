@@ -40,6 +40,7 @@ import numpy as np
 from .arm_model import ArmModel
 from .quaternions import rotation_to_quaternion  # noqa: F401 - importable from here as before
 from .quaternions import _quaternion_scalar
+from .vectors import add, combination, cross, negated, scaled
 
 #: Names of q1..q6 as they appear in sensor_msgs/JointState, in that order. Axes at the neutral
 #: posture (arm hanging, q1 = 90 deg): q1 about the world x axis and q2 about -y at the
@@ -148,54 +149,23 @@ def _posture_list(values) -> list | None:
     return None
 
 
-# Vectors below are 3-tuples of components ("structure of arrays"): each component is either
-# an (N,) array (a batch) or a Python float (N = 1, or a constant such as the world axes).
-# The same arithmetic serves both, so a single posture costs Python float operations instead
-# of numpy calls on one-element arrays, and a batch costs one numpy call per component.
-
-def _cross(a: tuple, b: tuple) -> tuple:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _add(a: tuple, b: tuple) -> tuple:
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def _scaled(k, a: tuple) -> tuple:
-    return (k * a[0], k * a[1], k * a[2])
-
-
-def _combination(j, a: tuple, k, b: tuple) -> tuple:
-    """j a + k b."""
-    return (j * a[0] + k * b[0], j * a[1] + k * b[1], j * a[2] + k * b[2])
-
-
-def _negated(a: tuple) -> tuple:
-    return (-a[0], -a[1], -a[2])
-
-
-@functools.lru_cache(maxsize=64)
-def _row_constants(table: tuple, l1: float, l2: float,
-                   l3: float) -> tuple[tuple, tuple[int, ...], np.ndarray, tuple]:
-    """``table`` prepared for :func:`_chain`: its rows as (joint, theta offset rad, cos/sin of
-    theta if constant, d, a, cos/sin alpha), the joint of each joint row, their offsets (an
-    array and a tuple). Cached: a live node calls the chain once per sample.
+def _chain_constants(table: tuple, arm: ArmModel) -> tuple:
+    """``table`` prepared for :func:`_chain` with ``arm``'s lengths: its rows as (joint, theta
+    offset rad, cos/sin of theta if constant, d, a, cos/sin alpha), the joint of each joint
+    row, their offsets (an array and a tuple), the shoulder height. Kept on the arm
+    (:meth:`ArmModel.derived`): a live node calls the chain once per sample.
     """
-    lengths = {'l1': l1, 'l2': l2, 'l3': l3, 0: 0.0}
+    lengths = {'l1': float(arm.upper_arm_length), 'l2': float(arm.lower_arm_length),
+               'l3': float(arm.hand_racket_length), 0: 0.0}
     rows = []
     for joint, offset_deg, d_name, alpha_deg, a_name in table:
         rows.append((joint, float(np.deg2rad(offset_deg)),
                      _exact_cos_sin(offset_deg) if joint is None else None,
-                     float(lengths[d_name]), float(lengths[a_name]), _exact_cos_sin(alpha_deg)))
+                     lengths[d_name], lengths[a_name], _exact_cos_sin(alpha_deg)))
     joint_rows = [(joint, offset) for joint, offset, *_ in rows if joint is not None]
     offsets = [o for _, o in joint_rows]
-    return tuple(rows), tuple(j for j, _ in joint_rows), np.array(offsets), tuple(offsets)
-
-
-def _chain_constants(table: tuple, arm: ArmModel) -> tuple:
-    """:func:`_row_constants` of ``arm``'s lengths and its shoulder height (float)."""
-    return _row_constants(table, float(arm.upper_arm_length), float(arm.lower_arm_length),
-                          float(arm.hand_racket_length)) + (float(arm.shoulder_height),)
+    return (tuple(rows), tuple(j for j, _ in joint_rows), np.array(offsets), tuple(offsets),
+            float(arm.shoulder_height))
 
 
 class ChainFrames(NamedTuple):
@@ -233,33 +203,33 @@ def _chain(rows: tuple, cos_theta, sin_theta, qd, qdd, shoulder_height: float) -
             ct, st = cos_theta[k], sin_theta[k]
             k += 1
         # T = Rz(theta) Tz(d) Tx(a) Rx(alpha) (eq. 1), applied to the frame's column vectors.
-        x_new = _combination(ct, x, st, y)
+        x_new = combination(ct, x, st, y)
         y_rz = (ct * y[0] - st * x[0], ct * y[1] - st * x[1], ct * y[2] - st * x[2])
         if joint is not None and with_vel:
             rate = qd[joint]
             omega_prev = omega
-            omega = _add(omega, _scaled(rate, z))
+            omega = add(omega, scaled(rate, z))
             if with_acc:
-                omega_dot = _add(_add(omega_dot, _scaled(qdd[joint], z)),
-                                 _scaled(rate, _cross(omega_prev, z)))
+                omega_dot = add(add(omega_dot, scaled(qdd[joint], z)),
+                                scaled(rate, cross(omega_prev, z)))
         if a or d:
-            r = (_scaled(a, x_new) if not d else _scaled(d, z) if not a
-                 else _combination(a, x_new, d, z))
-            p = _add(p, r)
+            r = (scaled(a, x_new) if not d else scaled(d, z) if not a
+                 else combination(a, x_new, d, z))
+            p = add(p, r)
             if with_vel:
-                w_r = _cross(omega, r)
-                v = _add(v, w_r)
+                w_r = cross(omega, r)
+                v = add(v, w_r)
                 if with_acc:
-                    acc = _add(_add(acc, _cross(omega_dot, r)), _cross(omega, w_r))
+                    acc = add(add(acc, cross(omega_dot, r)), cross(omega, w_r))
         # Rx(alpha): the exact quarter turns of Table 1 are swaps, not products.
         if sa == 0.0 and ca == 1.0:
             y_new, z_new = y_rz, z
         elif ca == 0.0 and sa == 1.0:
-            y_new, z_new = z, _negated(y_rz)
+            y_new, z_new = z, negated(y_rz)
         elif ca == 0.0 and sa == -1.0:
-            y_new, z_new = _negated(z), y_rz
+            y_new, z_new = negated(z), y_rz
         else:
-            y_new, z_new = _combination(ca, y_rz, sa, z), _combination(ca, z, -sa, y_rz)
+            y_new, z_new = combination(ca, y_rz, sa, z), combination(ca, z, -sa, y_rz)
         x, y, z = x_new, y_new, z_new
         axes.append((x, y, z))
         origins.append(p)
