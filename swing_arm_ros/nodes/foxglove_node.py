@@ -25,7 +25,7 @@ from ..messages.transforms import RobotFrames
 from .foxglove_relay import DEFAULT_HOST, DEFAULT_PORT, FoxgloveRelay, pipeline_topics
 from .parameters import ParameterSpec, declare_parameters
 from .ros_adapter import (ARM_FILE_PARAMETER, EXECUTOR_PARAMETER, INPUT_PARAMETER, ArmParameters,
-                          NodeDiagnostics, arm_parameter_specs, create_raw_subscription,
+                          NodeDiagnostics, NodeTime, arm_parameter_specs, create_raw_subscription,
                           declare_executor, declare_joint_input, print_stats, run)
 
 #: Topics this node computes instead of subscribing to them.
@@ -51,6 +51,7 @@ class FoxgloveNode:
 
     def __init__(self, *, node_name: str = 'foxglove_node') -> None:
         self.node = node = Node(node_name)
+        self.time = NodeTime(node)
         values = declare_parameters(node, SERVER_PARAMETERS)
         host, port = values['foxglove_host'], values['foxglove_port']
         self.input_topic, self._to_sample = declare_joint_input(node)
@@ -73,7 +74,7 @@ class FoxgloveNode:
                                'Foxglove app with the layout foxglove/swing_arm.json')
 
     def _now_ns(self) -> int:
-        return self.node.get_clock().now().nanoseconds
+        return self.time.now_ns()
 
     def _log_static(self) -> None:
         now = self._now_ns()

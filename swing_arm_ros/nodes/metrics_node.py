@@ -35,7 +35,7 @@ from ..messages.topics import namespaced
 from ..messages.transforms import RobotFrames
 from .parameters import ParameterSpec, declare_parameters
 from .ros_adapter import (ARM_FILE_PARAMETER, EXECUTOR_PARAMETER, INPUT_PARAMETER, ArmParameters,
-                          NodeDiagnostics, arm_parameter_specs, create_raw_subscription,
+                          NodeDiagnostics, NodeTime, arm_parameter_specs, create_raw_subscription,
                           create_topic_publisher, declare_executor, declare_joint_input,
                           print_stats, publish_while_running, run)
 
@@ -81,6 +81,7 @@ class MetricsNode:
 
     def __init__(self, *, node_name: str = 'metrics_node') -> None:
         self.node = node = Node(node_name)
+        self.time = NodeTime(node)
         self.input_topic, self._to_sample = declare_joint_input(node)
         values = declare_parameters(node, RECORDER_PARAMETERS)
         declare_executor(node)
@@ -166,7 +167,7 @@ class MetricsNode:
         return True
 
     def _now_ns(self) -> int:
-        return self.node.get_clock().now().nanoseconds
+        return self.time.now_ns()
 
     def _record(self, topic: str, data: bytes) -> None:
         """Write to the bag; a failing disk stops the recording with one clear error."""

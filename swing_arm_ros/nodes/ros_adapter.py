@@ -13,6 +13,7 @@ import importlib
 import json
 import signal
 import sys
+import time
 from dataclasses import fields
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
@@ -217,6 +218,29 @@ class ArmParameters:
         if self._on_change is not None:
             self._on_change(arm)
         return SetParametersResult(successful=True)
+
+
+class NodeTime:
+    """The node clock's now in integer nanoseconds, at a fraction of ``get_clock().now()``'s
+    cost (3.3 us through rclpy's Time object; a live node asks several times per sample).
+
+    On system time a node's ROS clock reads CLOCK_REALTIME, which is :func:`time.time_ns`
+    (0.1 us); on sim time it asks the clock. Which one is active is the clock's own state,
+    read again whenever parameters were set (rclpy's TimeSource switches the clock when
+    ``use_sim_time`` is set).
+    """
+
+    def __init__(self, node: Node) -> None:
+        self._clock = node.get_clock()
+        self._sim = self._clock.ros_time_is_active
+        node.add_post_set_parameters_callback(self._parameters_set)
+
+    def _parameters_set(self, parameters: list) -> None:
+        if any(p.name == 'use_sim_time' for p in parameters):
+            self._sim = self._clock.ros_time_is_active
+
+    def now_ns(self) -> int:
+        return self._clock.now().nanoseconds if self._sim else time.time_ns()
 
 
 class NodeDiagnostics:

@@ -38,8 +38,8 @@ from ..model.swing_file import load_swing
 from ..model.trajectory import SplineTrajectory, sample_times
 from .parameters import ParameterSpec, declare_parameters
 from .ros_adapter import (ARM_FILE_PARAMETER, EXECUTOR_PARAMETER, ArmParameters, NodeDiagnostics,
-                          StartGate, arm_parameter_specs, create_topic_publisher, print_stats,
-                          publish_while_running, run)
+                          NodeTime, StartGate, arm_parameter_specs, create_topic_publisher,
+                          print_stats, publish_while_running, run)
 
 _SAMPLE_TOPICS = (topics.JOINT_TRAJECTORY, topics.JOINT_STATES)
 #: Our own nodes, which ``wait_for_subscribers`` as a count does not count as external.
@@ -90,6 +90,7 @@ class TrajectoryNode:
 
     def __init__(self, *, node_name: str = 'trajectory_node') -> None:
         self.node = node = Node(node_name)
+        self.time = NodeTime(node)
         values = declare_parameters(node, TRAJECTORY_PARAMETERS)
         arm = ArmParameters(node, on_change=self._arm_changed).arm
         try:
@@ -141,7 +142,7 @@ class TrajectoryNode:
 
     def _knots_message(self) -> bytes:
         t = self.trajectory.knot_times
-        return cdr.knots(self.node.get_clock().now().nanoseconds, t,
+        return cdr.knots(self.time.now_ns(), t,
                          self.trajectory.knot_angles, self.trajectory.velocities(t),
                          self.trajectory.accelerations(t))
 
@@ -209,7 +210,7 @@ class TrajectoryNode:
         true`` also after the chain was connected (its nodes' publishers, /arm/poses ..., may
         appear later than ours, and a polling recorder needs that long for them too)."""
         now = time.monotonic()
-        if self.node.get_clock().now().nanoseconds == 0:
+        if self.time.now_ns() == 0:
             return False  # use_sim_time before the first /clock message: no time to stamp
         if not (self._start_requested and self._subscribers_ready()):
             self._ready_since = None
@@ -227,7 +228,7 @@ class TrajectoryNode:
 
     def _start(self) -> None:
         self.step.prepare(0)  # the first block, before the clock starts (then only restamped)
-        self.start_ns = self.node.get_clock().now().nanoseconds
+        self.start_ns = self.time.now_ns()
         waited = time.monotonic() - self._publishers_since
         self.node.get_logger().info(f'swing started {waited:.2f} s after the publishers existed')
         self._timer = self.node.create_timer(self.sample_period / self.playback_speed,
@@ -238,7 +239,7 @@ class TrajectoryNode:
 
     def _publish_due(self) -> None:
         """Publish every sample that is due by the clock, then re-arm for the next one."""
-        now_ns = self.node.get_clock().now().nanoseconds
+        now_ns = self.time.now_ns()
         due = self.schedule.due(now_ns - self.start_ns)
         while self.samples_published < due:
             if not self._publish_sample(self.samples_published):
@@ -249,8 +250,7 @@ class TrajectoryNode:
             self._end()
             return
         next_ns = self.start_ns + self.schedule.offset_ns(self.samples_published)
-        self._timer.timer_period_ns = max(next_ns - self.node.get_clock().now().nanoseconds,
-                                          1000)
+        self._timer.timer_period_ns = max(next_ns - self.time.now_ns(), 1000)
         self._timer.reset()
 
     def _publish_sample(self, n: int) -> bool:
@@ -261,7 +261,7 @@ class TrajectoryNode:
         ok = (self._publish(topics.JOINT_TRAJECTORY, trajectory_bytes)
               and self._publish(topics.JOINT_STATES, state_bytes))
         if ok:
-            self.lateness.add(self.node.get_clock().now().nanoseconds - stamp)
+            self.lateness.add(self.time.now_ns() - stamp)
         return ok
 
     def _end(self) -> None:

@@ -25,6 +25,10 @@ Roles:
   seen on both /swing/joint_trajectory and /arm/poses publishes /swing/metrics and writes it
   to the bag.
 
+The recorder's log times and the raw publisher's stamps are read from the node clock as
+metrics_node and trajectory_node read them (:class:`~...nodes.ros_adapter.NodeTime`), so the
+floor pays what the pipeline pays for a clock reading.
+
 ``python -m swing_arm_ros.apps.bench.bare_chain ROLE --ros-args -p style:=typed -p rate:=1000
 -p executor:=events -p bag_directory:=DIR``. Each prints the nodes' one stats line on exit.
 """
@@ -51,8 +55,9 @@ from ...model.kinematics import JOINT_NAMES
 from ...model.metrics import metric_names
 from ...model.sampled_swing import POINT_MOTION_NAMES
 from ...nodes.metrics_node import RECORDED_INPUTS
-from ...nodes.ros_adapter import (create_raw_subscription, create_topic_publisher, declare_choice,
-                                  declare_executor, message_class, print_stats, qos_profile, run)
+from ...nodes.ros_adapter import (NodeTime, create_raw_subscription, create_topic_publisher,
+                                  declare_choice, declare_executor, message_class, print_stats,
+                                  qos_profile, run)
 
 _STAMP = struct.Struct('<iI')
 _SAMPLE_TOPICS = (topics.JOINT_TRAJECTORY, topics.JOINT_STATES)
@@ -92,6 +97,7 @@ class BarePublisher:
 
     def __init__(self) -> None:
         self.node = node = Node('bare_publisher')
+        self.time = NodeTime(node)
         self.rate = float(node.declare_parameter('rate', 1 / 0.0035).value)
         self.samples = int(node.declare_parameter('samples', 0, ParameterDescriptor(
             description='samples to publish, then /swing/end (0: until stopped)',
@@ -163,7 +169,7 @@ class BarePublisher:
     def _tick_raw(self) -> None:
         if self._at_end():
             return
-        stamp = _stamp_bytes(self.node.get_clock().now().nanoseconds)
+        stamp = _stamp_bytes(self.time.now_ns())
         head, tail = self._trajectory
         self._publish(topics.JOINT_TRAJECTORY, head + stamp + tail)
         head, tail = self._joint_state
@@ -237,6 +243,7 @@ class BareRecorder:
 
     def __init__(self) -> None:
         self.node = node = Node('bare_recorder')
+        self.time = NodeTime(node)
         bag_directory = node.declare_parameter('bag_directory', '').value
         self.style = _declare_common(node)
         if not bag_directory:
@@ -256,7 +263,7 @@ class BareRecorder:
                                for topic in RECORDED_INPUTS]
 
     def _now_ns(self) -> int:
-        return self.node.get_clock().now().nanoseconds
+        return self.time.now_ns()
 
     def _receiver(self, topic: str):
         paired = topic in (topics.JOINT_TRAJECTORY, topics.POSES)
