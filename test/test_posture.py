@@ -110,7 +110,10 @@ def test_kinematics_step_publishes_the_batch_values():
 def test_tf_of_one_sample_equals_rosbags_of_the_vectorized_transforms(arm):
     frames = RobotFrames(arm)
     q, _, _ = _samples()
+    q[10:] *= 3  # beyond half a turn too, where cos(q/2) < 0
     batch = joint_transforms(q, arm)
+    zeros = batch.quaternions[batch.quaternions == 0.0]
+    assert zeros.size and not np.signbit(zeros).any()  # a zero component is +0.0
     for i in range(20):
         stamp = 1_700_000_000_000_000_000 + i * 3_500_000
         assert frames.sample(stamp, q[i]) == tf_message_rosbags(stamp, batch, row=i)

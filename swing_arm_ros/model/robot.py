@@ -29,9 +29,9 @@ the fixed ones. No rclpy or message code here.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -155,15 +155,43 @@ def static_transforms(arm: ArmModel) -> JointFrames:
         quaternions=np.array([[_quaternion_of_matrix(rpy_matrix(j.rpy)) for j in fixed]]))
 
 
-@functools.lru_cache(maxsize=64)
-def _moving_joints(l1: float, l2: float, l3: float,
-                   height: float) -> tuple[tuple[RobotJoint, ...], tuple[tuple, ...]]:
-    """The revolute joints of an arm and their origins' quaternions (cached: a live node
-    asks once per sample for the same arm)."""
-    arm = ArmModel(upper_arm_length=l1, lower_arm_length=l2, hand_racket_length=l3,
-                   shoulder_height=height)
+class _MovingJoints(NamedTuple):
+    """An arm's revolute joints as its /tf needs them (:func:`_moving_joints`)."""
+
+    joints: tuple[RobotJoint, ...]
+    parents: tuple[str, ...]
+    children: tuple[str, ...]
+    #: Per joint: the origin's quaternion A and B = A (axis, 0). The joint's rotation at
+    #: angle q, A (sin(q/2) axis, cos(q/2)), is then cos(q/2) A + sin(q/2) B: eight products
+    #: instead of a quaternion product's sixteen (the same bits for our axis-aligned axes).
+    bases: tuple[tuple[tuple, tuple], ...]
+
+
+def _moving_joints(arm: ArmModel) -> _MovingJoints:
+    """The revolute joints of an arm (kept on the arm: a live node asks every sample)."""
+    return arm.derived(_moving_joints, _make_moving_joints)
+
+
+def _make_moving_joints(arm: ArmModel) -> _MovingJoints:
+    arm = ArmModel(upper_arm_length=float(arm.upper_arm_length),
+                   lower_arm_length=float(arm.lower_arm_length),
+                   hand_racket_length=float(arm.hand_racket_length),
+                   shoulder_height=float(arm.shoulder_height))
     moving = tuple(j for j in robot_joints(arm) if j.kind == 'revolute')
-    return moving, tuple(_quaternion_of_matrix(rpy_matrix(j.rpy)) for j in moving)
+    bases = []
+    for joint in moving:
+        origin = _quaternion_of_matrix(rpy_matrix(joint.rpy))
+        bases.append((origin, _quaternion_product(origin, (*joint.axis, 0.0))))
+    return _MovingJoints(moving, tuple(j.parent for j in moving),
+                         tuple(j.child for j in moving), tuple(bases))
+
+
+def _rotation(basis: tuple[tuple, tuple], c, s) -> tuple:
+    """cos(q/2) A + sin(q/2) B of a joint's ``basis`` (floats or (N,) arrays); ``+ 0.0``
+    makes a zero component +0.0 whatever the signs of its zero terms."""
+    (a0, a1, a2, a3), (b0, b1, b2, b3) = basis
+    return (c * a0 + s * b0 + 0.0, c * a1 + s * b1 + 0.0, c * a2 + s * b2 + 0.0,
+            c * a3 + s * b3 + 0.0)
 
 
 def joint_transforms(positions: np.ndarray, arm: ArmModel) -> JointFrames:
@@ -175,33 +203,26 @@ def joint_transforms(positions: np.ndarray, arm: ArmModel) -> JointFrames:
     runs on Python floats, with the same result.
     """
     q = np.atleast_2d(np.asarray(positions, dtype=float))
-    moving, origins = _moving_joints(float(arm.upper_arm_length), float(arm.lower_arm_length),
-                                     float(arm.hand_racket_length), float(arm.shoulder_height))
+    moving = _moving_joints(arm)
     n = q.shape[0]
-    translations = np.empty((n, len(moving), 3))
-    translations[:] = [j.xyz for j in moving]
+    translations = np.empty((n, len(moving.joints), 3))
+    translations[:] = [j.xyz for j in moving.joints]
     if n == 1:
         angles = q[0].tolist()
         rows = []
-        for joint, origin in zip(moving, origins):
+        for joint, basis in zip(moving.joints, moving.bases):
             half = 0.5 * angles[joint.q_index]
-            s, c = math.sin(half), math.cos(half)
-            ax, ay, az = joint.axis
-            rows.append(_quaternion_product(origin, (ax * s, ay * s, az * s, c)))
+            rows.append(_rotation(basis, math.cos(half), math.sin(half)))
         quaternions = np.array([rows])
     else:
-        quaternions = np.empty((n, len(moving), 4))
-        for column, (joint, origin) in enumerate(zip(moving, origins)):
+        quaternions = np.empty((n, len(moving.joints), 4))
+        for column, (joint, basis) in enumerate(zip(moving.joints, moving.bases)):
             half = 0.5 * q[:, joint.q_index]
-            s, c = np.sin(half), np.cos(half)
-            ax, ay, az = joint.axis
-            product = _quaternion_product(origin, (ax * s, ay * s, az * s, c))
-            for k in range(4):
-                quaternions[:, column, k] = product[k]
-    return JointFrames(names=tuple(j.name for j in moving),
-                       parents=tuple(j.parent for j in moving),
-                       children=tuple(j.child for j in moving),
-                       translations=translations, quaternions=quaternions)
+            for k, component in enumerate(_rotation(basis, np.cos(half), np.sin(half))):
+                quaternions[:, column, k] = component
+    return JointFrames(names=tuple(j.name for j in moving.joints), parents=moving.parents,
+                       children=moving.children, translations=translations,
+                       quaternions=quaternions)
 
 
 def posture_joint_transforms(positions, arm: ArmModel) -> tuple[tuple[str, ...],
@@ -209,17 +230,9 @@ def posture_joint_transforms(positions, arm: ArmModel) -> tuple[tuple[str, ...],
     """:func:`joint_transforms` of one posture (six angles, rad) as (parents, children, per
     joint its seven numbers x, y, z, qx, qy, qz, qw): Python floats for a live node's /tf."""
     angles = positions.tolist() if isinstance(positions, np.ndarray) else list(positions)
-    moving, origins = _moving_joints(float(arm.upper_arm_length), float(arm.lower_arm_length),
-                                     float(arm.hand_racket_length), float(arm.shoulder_height))
+    moving = _moving_joints(arm)
     values = []
-    for joint, origin in zip(moving, origins):
+    for joint, basis in zip(moving.joints, moving.bases):
         half = 0.5 * angles[joint.q_index]
-        s, c = math.sin(half), math.cos(half)
-        ax, ay, az = joint.axis
-        values.append((*joint.xyz, *_quaternion_product(origin, (ax * s, ay * s, az * s, c))))
-    return _joint_names(moving) + (values,)
-
-
-@functools.lru_cache(maxsize=64)
-def _joint_names(moving: tuple[RobotJoint, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    return tuple(j.parent for j in moving), tuple(j.child for j in moving)
+        values.append((*joint.xyz, *_rotation(basis, math.cos(half), math.sin(half))))
+    return moving.parents, moving.children, values
