@@ -122,16 +122,18 @@ def decode_pose_points(data: bytes) -> tuple[int, np.ndarray]:
     fast = cdr.read_pose_values(data)
     if fast is not None:
         stamp, values = fast
-        points = np.array(values).reshape(4, 7)[:, :3]
-    else:
-        try:
-            message = cdr.decode(topics.POSES, data)
-            points = cdr.pose_positions(message)
-            stamp = cdr.stamp_ns(message)
-        except Exception as exc:  # noqa: BLE001 - bytes from a foreign or hostile publisher
-            raise InvalidSample('cannot be decoded') from exc
-        if points.shape != (4, 3):
-            raise InvalidSample(f'{len(message.poses)} poses, expected 4')
+        xyz = values[0:3] + values[7:10] + values[14:17] + values[21:24]
+        if not _all_finite(xyz):
+            raise InvalidSample('positions are not finite')
+        return stamp, np.array(xyz).reshape(4, 3)
+    try:
+        message = cdr.decode(topics.POSES, data)
+        points = cdr.pose_positions(message)
+        stamp = cdr.stamp_ns(message)
+    except Exception as exc:  # noqa: BLE001 - bytes from a foreign or hostile publisher
+        raise InvalidSample('cannot be decoded') from exc
+    if points.shape != (4, 3):
+        raise InvalidSample(f'{len(message.poses)} poses, expected 4')
     if not np.all(np.isfinite(points)):
         raise InvalidSample('positions are not finite')
     return stamp, points
@@ -273,18 +275,16 @@ class MetricsStep:
         self.start_heights = self.previous_heights = None
 
     def __call__(self, sample: JointSample, points: np.ndarray) -> bytes:
-        points = np.asarray(points, dtype=float).reshape(-1).tolist()
+        points = np.asarray(points, dtype=float).ravel().tolist()
         heights = posture_heights(self._constants, points)
         if self.start_heights is None:
             self.start_heights = heights
-        q, qd, qdd = (a.tolist() for a in (sample.positions, sample.velocities,
-                                           sample.accelerations))
+        q, qd, qdd = (sample.positions.tolist(), sample.velocities.tolist(),
+                      sample.accelerations.tolist())
         values = posture_metrics(
             self._constants, positions=q, velocities=qd, accelerations=qdd, heights=heights,
             previous_heights=heights if self.previous_heights is None else self.previous_heights,
-            start_heights=self.start_heights,
-            dynamics=posture_dynamics(sample.positions, sample.velocities,
-                                      sample.accelerations, self._arm))
+            start_heights=self.start_heights, dynamics=posture_dynamics(q, qd, qdd, self._arm))
         self.previous_heights = heights
         return cdr.named_scalars(sample.stamp_ns, self.names, values)
 

@@ -84,7 +84,9 @@ class KinematicsNode:
         self.frames = RobotFrames(self.step.arm)
         self._declare_robot_description()
         self._tf_publishers(PUBLISH_TF_PARAMETER.declare(node))
-        self.published = {p.topic_name: 0 for p in self.publishers.values()}
+        #: Each publisher's resolved name (rclpy's ``topic_name`` asks rcl on every read).
+        self._resolved = {topic: p.topic_name for topic, p in self.publishers.items()}
+        self.published = {name: 0 for name in self._resolved.values()}
         self._publish_robot()
         self.received = {self._subscription_name(): 0}
         self._input_name = self._subscription_name()
@@ -129,9 +131,8 @@ class KinematicsNode:
                           self.frames.static(self.node.get_clock().now().nanoseconds))
 
     def _publish(self, topic: str, data: bytes) -> None:
-        publisher = self.publishers[topic]
-        if publish_while_running(self.node, publisher, data):
-            self.published[publisher.topic_name] += 1
+        if publish_while_running(self.node, self.publishers[topic], data):
+            self.published[self._resolved[topic]] += 1
 
     def _declare_marker_style(self) -> MarkerStyle:
         defaults = MarkerStyle()

@@ -117,7 +117,9 @@ class TrajectoryNode:
                            for name in (*_SAMPLE_TOPICS, topics.KNOTS, topics.END)}
         self._publishers_since = time.monotonic()
         self._discovery_wait = values['discovery_wait']
-        self.published = {self.publishers[name].topic_name: 0 for name in self.publishers}
+        #: Each publisher's resolved name (rclpy's ``topic_name`` asks rcl on every read).
+        self._resolved = {topic: p.topic_name for topic, p in self.publishers.items()}
+        self.published = {name: 0 for name in self._resolved.values()}
         self.samples_published = 0
         self.lateness = LatenessStats()
         self.start_ns: int | None = None
@@ -147,9 +149,8 @@ class TrajectoryNode:
                          self.trajectory.accelerations(t))
 
     def _publish(self, topic: str, data: bytes) -> bool:
-        publisher = self.publishers[topic]
-        if publish_while_running(self.node, publisher, data):
-            self.published[publisher.topic_name] += 1
+        if publish_while_running(self.node, self.publishers[topic], data):
+            self.published[self._resolved[topic]] += 1
             return True
         return False
 
