@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -98,6 +99,12 @@ def test_node_work_parts_are_measured_and_summed_as_the_notes_say():
         + parts['metrics_step']}
     assert work['per_sample_us'] == pytest.approx(by_notes, rel=1e-12)
     assert _finite_positive(float(work['split_bag_close_ms']))
+    stalls = work['split_bag_stalls']
+    assert set(stalls) == {'default_5ms', 'recording'}
+    for run in stalls.values():
+        assert 0 < run['late_p99_ms'] <= run['late_max_ms'] and run['late_over_5ms'] >= 0
+    assert work['split_bag_close_ms'] == stalls['recording']['longest_write_ms']
+    assert sys.getswitchinterval() == 0.005  # the bench's process is left as it was
 
 
 def test_linear_fit_recovers_fixed_cost_and_slope():

@@ -11,7 +11,9 @@ Parts are opened and closed on one background thread: opening one takes some 25 
 writes each topic's offered QoS as YAML, in pure Python) and closing one (index, summary,
 zstd) as long, which would otherwise stall the recording callback once a second. The next
 part is opened ahead, while the current one fills, so a split only swaps them. An error
-there (a full disk) is raised by the next ``write`` or by ``close``.
+there (a full disk) is raised by the next ``write`` or by ``close``. That thread's work is
+Python and holds the GIL: a live recorder calls :func:`shorten_thread_switching` so that its
+callbacks do not wait the interpreter's default 5 ms for it each time.
 
 If the recorder is killed (SIGKILL, power loss), the bag has no metadata.yaml and the open
 part is lost (rosbags keeps it in memory until it closes). :func:`recover_bag` (``swing-arm
@@ -21,6 +23,7 @@ recover BAG``) builds metadata.yaml from the closed parts, like ``ros2 bag reind
 from __future__ import annotations
 
 import shutil
+import sys
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,6 +40,24 @@ _SIDECAR = '.{name}_{index}.metadata.yaml'
 _LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 _DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
 _PART = '.part_{index}'
+
+#: The thread switch interval of a process that records a split bag live (see
+#: :func:`shorten_thread_switching`).
+RECORDING_SWITCH_INTERVAL_S = 0.0002
+
+
+def shorten_thread_switching() -> None:
+    """Set the interpreter's thread switch interval to :data:`RECORDING_SWITCH_INTERVAL_S`
+    (unless it is shorter already): for a process that records live.
+
+    At a split the closer thread runs some 60 ms of Python (closing one file, opening the
+    next). With CPython's default interval of 5 ms, each recording callback meanwhile waits
+    up to 5 ms for the GIL, and at 1 kHz the samples behind it queue up: paced writes of a
+    split bag finished up to 38-42 ms late (p99 30-34 ms); at 0.2 ms, 4-5 ms at most (p99
+    1.1-1.5 ms). ``swing-arm bench`` measures both (the split bag's stalls).
+    """
+    if sys.getswitchinterval() > RECORDING_SWITCH_INTERVAL_S:
+        sys.setswitchinterval(RECORDING_SWITCH_INTERVAL_S)
 
 
 class SplitBagWriter:

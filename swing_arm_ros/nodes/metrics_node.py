@@ -25,7 +25,7 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.task import Future
 
-from ..bag.split import SplitBagWriter
+from ..bag.split import SplitBagWriter, shorten_thread_switching
 from ..bag.writer import check_bag_path, timestamped_bag_path
 from ..errors import BagError, SwingArmError
 from ..messages import cdr, topics
@@ -117,6 +117,7 @@ class MetricsNode:
             path = Path(bag_directory) if bag_directory else timestamped_bag_path()
             try:
                 check_free_space(check_bag_path(path), min_free_mb)
+                shorten_thread_switching()  # the split bag's closer thread holds the GIL
                 self.bag = SplitBagWriter(path, split_seconds=split_seconds,
                                           namespace=self.namespace).open()
             except SwingArmError as exc:

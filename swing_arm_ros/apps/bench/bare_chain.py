@@ -46,7 +46,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.utilities import remove_ros_args
 
-from ...bag.split import SplitBagWriter
+from ...bag.split import SplitBagWriter, shorten_thread_switching
 from ...messages import cdr, topics
 from ...messages.markers import MarkerStyle, arm_markers
 from ...messages.topics import TOPIC_BY_NAME
@@ -248,7 +248,8 @@ class BareRecorder:
         self.style = _declare_common(node)
         if not bag_directory:
             raise SystemExit('bare_recorder: bag_directory must be set')
-        self.bag = SplitBagWriter(Path(bag_directory)).open()  # as metrics_node records
+        shorten_thread_switching()  # as metrics_node records
+        self.bag = SplitBagWriter(Path(bag_directory)).open()
         self._names = list(metric_names(ArmModel()))
         self._metrics = _template(cdr.named_scalars(0, self._names,
                                                     np.zeros(len(self._names))))

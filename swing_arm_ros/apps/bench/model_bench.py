@@ -4,6 +4,7 @@ per-sample work each node does around DDS (N = 1)."""
 
 from __future__ import annotations
 
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -360,7 +361,7 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
         with SwingBagWriter(Path(tmp) / 'bag') as bag:
             part('bag_write', lambda: bag.write(topics.JOINT_STATES, stamp, js_bytes),
                  calls=20000)
-        split_close = _split_bag_close_ms(Path(tmp) / 'split', js_bytes)
+        split_stalls = _split_bag_stalls(Path(tmp) / 'split', js_bytes)
     del metrics_bytes
     nodes = {
         'trajectory_node': parts['trajectory_step (blocks amortized)'],
@@ -370,7 +371,9 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
         + parts['decode_pose_points'] + parts['stamp_join_pair'] + parts['tf_frames']
         + parts['metrics_step'],
     }
-    return {'parts_us': parts, 'per_sample_us': nodes, 'split_bag_close_ms': split_close,
+    return {'parts_us': parts, 'per_sample_us': nodes,
+            'split_bag_close_ms': split_stalls['recording']['longest_write_ms'],
+            'split_bag_stalls': split_stalls,
             'notes': {'trajectory_node': 'trajectory_step: both messages of a sample, '
                                          'computed by the vectorized model a block at a '
                                          'time (spline, inverse dynamics, CDR rows)',
@@ -381,26 +384,42 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
                                       'metrics_step'}}
 
 
-def _split_bag_close_ms(path: Path, data: bytes) -> float:
-    """The longest single write of 1.2 s of 1 kHz, 5-topic samples into metrics_node's split
-    bag, paced at 1 kHz as a live recorder is (the closer thread opens and closes parts
-    while the callback waits for the next message): a split, or a chunk's compression,
-    stalls the recorder's callback for that long."""
-    from ...bag.split import SplitBagWriter
+def _split_bag_stalls(path: Path, data: bytes) -> dict[str, dict[str, float]]:
+    """2.2 s of 1 kHz, 5-topic samples written into metrics_node's split bag (two splits),
+    paced at 1 kHz as a live recorder is (the closer thread opens and closes parts while
+    the callback waits for the next message), once at CPython's default thread switch
+    interval (5 ms) and once at a live recorder's (:func:`~...bag.split.shorten_thread_switching`).
+    Per run: the longest single write (a split, a chunk's compression) and how late each
+    sample's writes finished against its 1 kHz slot (p99, max, count over 5 ms)."""
+    from ...bag.split import RECORDING_SWITCH_INTERVAL_S, SplitBagWriter
     from ...messages import topics
 
-    writer = SplitBagWriter(path, split_seconds=1.0).open()
-    worst = 0.0
-    start = time.time_ns()
-    paced = time.perf_counter()
+    results = {}
+    saved = sys.getswitchinterval()
     try:
-        for i in range(1_200):
-            for topic in topics.SAMPLE_TOPICS:
-                began = time.perf_counter()
-                writer.write(topic, start + i * 1_000_000, data)
-                worst = max(worst, time.perf_counter() - began)
-            paced += 0.001
-            time.sleep(max(0.0, paced - time.perf_counter()))
+        for label, interval in (('default_5ms', 0.005),
+                                ('recording', RECORDING_SWITCH_INTERVAL_S)):
+            sys.setswitchinterval(interval)
+            writer = SplitBagWriter(path / label, split_seconds=1.0).open()
+            worst, late = 0.0, []
+            start = time.time_ns()
+            paced = time.perf_counter()
+            try:
+                for i in range(2_200):
+                    for topic in topics.SAMPLE_TOPICS:
+                        began = time.perf_counter()
+                        writer.write(topic, start + i * 1_000_000, data)
+                        worst = max(worst, time.perf_counter() - began)
+                    late.append(time.perf_counter() - paced)
+                    paced += 0.001
+                    time.sleep(max(0.0, paced - time.perf_counter()))
+            finally:
+                writer.close()
+            late_ms = np.array(late) * 1e3
+            results[label] = {'longest_write_ms': worst * 1e3,
+                              'late_p99_ms': float(np.percentile(late_ms, 99)),
+                              'late_max_ms': float(late_ms.max()),
+                              'late_over_5ms': int(np.count_nonzero(late_ms > 5.0))}
     finally:
-        writer.close()
-    return worst * 1e3
+        sys.setswitchinterval(saved)
+    return results

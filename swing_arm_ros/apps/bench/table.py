@@ -249,11 +249,18 @@ def format_report(results: dict[str, Any]) -> str:
         out.append(markdown_table(['part', 'us'], [[k, _fmt(v, 1)] for k, v in parts.items()]))
         out.append('\n' + markdown_table(['node', 'us per sample', 'made of'], [
             [k, _fmt(v, 1), work['notes'][k]] for k, v in work['per_sample_us'].items()]))
-        if work.get('split_bag_close_ms') is not None:
-            out.append(f'\nThe recorder\'s split bag opens and closes a file every second, '
-                       'on a thread of its own: the longest single write of 1.2 s at 1 kHz '
-                       f'(5 topics) took {work["split_bag_close_ms"]:.1f} ms, a stall every '
-                       'sample behind it waits out.')
+        stalls = work.get('split_bag_stalls')
+        if stalls:
+            out.append('\nThe recorder\'s split bag opens and closes a file every second, on '
+                       'a thread of its own whose Python holds the GIL. 2.2 s of 1 kHz samples '
+                       '(5 topics) written paced, as a live recorder writes them:\n')
+            out.append(markdown_table(
+                ['thread switch interval', 'longest write ms', 'late p99 ms', 'late max ms',
+                 'samples > 5 ms late'],
+                [[label, _fmt(r['longest_write_ms'], 1), _fmt(r['late_p99_ms'], 2),
+                  _fmt(r['late_max_ms'], 1), str(r['late_over_5ms'])]
+                 for label, r in (('CPython default, 5 ms', stalls['default_5ms']),
+                                  ('a live recorder\'s, 0.2 ms', stalls['recording']))]))
     live = results.get('live')
     if live:
         out.append(f'\n**Live** ({live["duration_s"]:g} s per run, {live["search_duration_s"]:g} '
