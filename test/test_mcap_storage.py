@@ -4,6 +4,7 @@ byte for byte, and refuses what rosbags refuses."""
 from __future__ import annotations
 
 import random
+import threading
 
 import pytest
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
@@ -94,3 +95,18 @@ def test_unknown_connections_and_a_closed_bag_are_refused(tmp_path):
     assert writer.counts == {1: 1}
     with pytest.raises(WriterError, match='not opened'):
         BagWriter(tmp_path / 'never', version=9).write(ours, 4, b'')
+
+
+def test_a_failed_chunk_write_is_raised_and_the_chunk_thread_ends(tmp_path):
+    writer = BagWriter(tmp_path / 'bag', version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    connection = writer.add_connection('/x', _type(topics.TF), typestore=TYPESTORE)
+    writer.storage.bio.close()  # the file is gone from under the storage (as a dead disk)
+    try:
+        for n in range(20_000):  # several 1 MiB chunks: the first one's write fails ...
+            writer.write(connection, n, b'\0' * 200)
+    except ValueError as exc:  # ... and a later chunk's write says so, if it was done by then
+        assert 'closed file' in str(exc)
+    with pytest.raises(ValueError, match='closed file'):
+        writer.close()  # close says so in any case, and ends the chunk thread
+    assert not [t for t in threading.enumerate() if t.name.startswith('mcap_chunks')]

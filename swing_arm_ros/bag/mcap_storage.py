@@ -1,26 +1,39 @@
-"""rosbags' MCAP storage and rosbag2 writer with a cheaper per-message write (same bytes).
+"""rosbags' MCAP storage and rosbag2 writer, cheaper per message and without the chunk stall
+(the same bytes).
 
 rosbags' ``McapWriter.write`` builds each message record in a BytesIO of its own from five
 ``int.to_bytes`` calls, and ``Writer.write`` looks the connection up in a list whose
 dataclass entries it compares field by field: about 3 us a message, 6 messages a sample in
 metrics_node (17 us of its budget). Here the record's 31-byte head is one ``struct`` pack
-and the connection check is by id, about 1 us. Everything else (schemas, channels, chunks,
-their compression and indexes, the summary, metadata.yaml) is rosbags' own code; the file
-is byte for byte what rosbags writes (test_bag_writer checks it).
+and the connection check is by id, about 1 us.
 
-Both classes lean on rosbags' storage attributes, so requirements.txt pins rosbags; the
-byte-for-byte test fails first if a new version moves them.
+Every 1 MiB of messages rosbags closes the chunk in the ``write`` that filled it: zstd
+compresses it and the chunk and its message indexes go to the file, 3-4 ms in the
+recording callback every quarter second at 1 kHz. Here a full chunk is swapped for an empty
+one and written by a thread of the storage's own, in order (zstd releases the GIL while it
+compresses); ``close`` waits for them before it writes the summary, and a failed chunk
+write (a full disk) is raised by the next chunk's ``write`` or by ``close``.
+
+Everything else (schemas, channels, the summary, metadata.yaml) is rosbags' own code, and
+the file is byte for byte what rosbags writes (test_mcap_storage checks it). Both classes
+lean on rosbags' storage attributes, so requirements.txt pins rosbags; that test fails first
+if a new version moves them.
 """
+
 
 from __future__ import annotations
 
 import struct
+from collections import defaultdict
+from concurrent.futures import Future, ThreadPoolExecutor, wait
+from io import BytesIO
+from pathlib import Path
 
 from rosbags.interfaces import Connection
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionMode
 from rosbags.rosbag2.errors import WriterError
-from rosbags.rosbag2.storage_mcap import McapWriter
+from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 
 #: A message record's head: opcode 0x05, record length, channel id, sequence (0, as rosbags
 #: writes it), log time, publish time (both the message's timestamp).
@@ -30,8 +43,87 @@ _HEAD_FIELDS = 2 + 4 + 8 + 8  # the record length counts what follows the length
 _CHUNK_BYTES = 2**20
 
 
+#: A chunk record's head, before the compression's name: opcode 0x06, record length, message
+#: start and end time, uncompressed size, CRC (0, as rosbags writes it).
+_CHUNK_HEAD = struct.Struct('<BQQQQI')
+
+
+def _string(text: str) -> bytes:
+    data = text.encode()
+    return struct.pack('<I', len(data)) + data
+
+
 class McapStorage(McapWriter):
-    """rosbags' MCAP storage whose ``write`` packs the message record in one go."""
+    """rosbags' MCAP storage whose ``write`` packs the message record in one go and whose
+    full chunks are compressed and written on a thread of its own."""
+
+    def __init__(self, path: Path, compression: CompressionMode) -> None:
+        super().__init__(path, compression)
+        self._chunk_thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix='mcap_chunks')
+        self._chunk_writes: list[Future] = []
+
+    def close_chunk(self) -> None:
+        """Hand the open chunk to the chunk thread and start an empty one."""
+        self._raise_chunk_errors(wait_for_all=False)
+        chunk = self.chunk
+        self.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(list))
+        self._chunk_writes.append(self._chunk_thread.submit(self._write_chunk, chunk))
+
+    def _raise_chunk_errors(self, *, wait_for_all: bool) -> None:
+        """Raise the first failed chunk write; forget the finished ones."""
+        if wait_for_all:
+            wait(self._chunk_writes)
+        pending = []
+        for write in self._chunk_writes:
+            if write.done():
+                write.result()
+            else:
+                pending.append(write)
+        self._chunk_writes = pending
+
+    def _write_chunk(self, chunk: PendingChunk) -> None:
+        """rosbags' ``close_chunk`` of ``chunk``, the same bytes: the Chunk record, a Message
+        Index record per channel, and the Chunk Index record kept for the summary."""
+        data = chunk.bio.getvalue()
+        compressed = self.compressor(data)
+        name = _string(self.compression)
+        bio = self.bio
+        chunk_start = bio.tell()
+        bio.write(_CHUNK_HEAD.pack(0x06, 8 + 8 + 8 + 4 + len(name) + 8 + len(compressed),
+                                   chunk.message_start_time, chunk.message_end_time,
+                                   len(data), 0))
+        bio.write(name)
+        bio.write(struct.pack('<Q', len(compressed)))
+        bio.write(compressed)
+        chunk_end = bio.tell()
+        offsets = []
+        for cid, messages in chunk.msgs.items():
+            offsets.append((cid, bio.tell()))
+            count = len(messages)
+            bio.write(struct.pack(f'<BQHI{2 * count}Q', 0x07, 2 + 4 + 16 * count, cid,
+                                  16 * count, *(v for message in messages for v in message)))
+        index = BytesIO()
+        index.write(struct.pack('<QQQQI', chunk.message_start_time, chunk.message_end_time,
+                                chunk_start, chunk_end - chunk_start, 10 * len(offsets)))
+        for cid, offset in offsets:
+            index.write(struct.pack('<HQ', cid, offset))
+        index.write(struct.pack('<Q', bio.tell() - chunk_end))
+        index.write(name)
+        index.write(struct.pack('<QQ', len(compressed), len(data)))
+        self.chunks.append(index)
+
+    def close(self, version: int, metadata: str) -> None:
+        try:
+            if self.chunk.bio.tell():
+                self.close_chunk()
+            self._raise_chunk_errors(wait_for_all=True)
+        finally:
+            self._chunk_thread.shutdown(wait=True)
+        super().close(version, metadata)  # the chunk is empty: rosbags writes the summary
+
+    def abort(self) -> None:
+        self._chunk_thread.shutdown(wait=True)
+        super().abort()
 
     def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
         cid = connection.id
