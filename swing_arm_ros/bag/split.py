@@ -53,8 +53,8 @@ def shorten_thread_switching() -> None:
     At a split the closer thread runs some 60 ms of Python (closing one file, opening the
     next). With CPython's default interval of 5 ms, each recording callback meanwhile waits
     up to 5 ms for the GIL, and at 1 kHz the samples behind it queue up: paced writes of a
-    split bag finished up to 38-42 ms late (p99 30-34 ms); at 0.2 ms, 4-5 ms at most (p99
-    1.1-1.5 ms). ``swing-arm bench`` measures both (the split bag's stalls).
+    split bag finished up to 37-45 ms late (p99 26-40 ms, six runs); at 0.2 ms, 4-7 ms at
+    most (p99 1.1-2.4 ms). ``swing-arm bench`` measures both (the split bag's stalls).
     """
     if sys.getswitchinterval() > RECORDING_SWITCH_INTERVAL_S:
         sys.setswitchinterval(RECORDING_SWITCH_INTERVAL_S)

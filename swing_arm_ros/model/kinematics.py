@@ -340,8 +340,9 @@ def chain_frames(positions: np.ndarray, arm: ArmModel, *,
     arithmetic, the same bits). The shared first step of :func:`arm_kinematics` and of the
     inverse dynamics (:mod:`.dynamics`), which need the frames' angular motion as well.
     """
+    key = _chain_constants if table is DH_TABLE else (_chain_constants, table)  # no hashing
     rows, joints, offsets, offset_list, shoulder_height = arm.derived(
-        (_chain_constants, table), functools.partial(_chain_constants, table))
+        key, functools.partial(_chain_constants, table))
     q_list = _posture_list(positions)
     if q_list is None:
         q = _as_batch(positions)
