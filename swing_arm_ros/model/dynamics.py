@@ -29,7 +29,6 @@ linear between samples) and the effort integral of tau^2 dt (trapezoid).
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -225,27 +224,11 @@ def _link_constants(arm: ArmModel) -> tuple[float, tuple, tuple, tuple]:
 
 
 def _arm_link_constants(arm: ArmModel) -> tuple[float, tuple, tuple, tuple]:
-    return _constants(arm.gravity, (arm.upper_arm_mass, arm.lower_arm_mass,
-                                    arm.hand_racket_mass),
-                      (arm.upper_arm_length, arm.lower_arm_length, arm.hand_racket_length),
-                      (arm.upper_arm_com_fraction, arm.lower_arm_com_fraction,
-                       arm.hand_racket_com_fraction),
-                      (arm.upper_arm_com_offset, arm.lower_arm_com_offset,
-                       arm.hand_racket_com_offset),
-                      (arm.upper_arm_inertia, arm.lower_arm_inertia, arm.hand_racket_inertia))
-
-
-@functools.lru_cache(maxsize=64)
-def _constants(gravity: float, masses: tuple, lengths: tuple, fractions: tuple,
-               offsets: tuple, inertias: tuple) -> tuple:
     """:meth:`ArmModel.link_centres_of_mass` and the rest as tuples of Python floats."""
-    arm = ArmModel(upper_arm_length=lengths[0], lower_arm_length=lengths[1],
-                   hand_racket_length=lengths[2], upper_arm_com_fraction=fractions[0],
-                   lower_arm_com_fraction=fractions[1], hand_racket_com_fraction=fractions[2],
-                   upper_arm_com_offset=offsets[0], lower_arm_com_offset=offsets[1],
-                   hand_racket_com_offset=offsets[2])
+    masses = (arm.upper_arm_mass, arm.lower_arm_mass, arm.hand_racket_mass)
+    inertias = (arm.upper_arm_inertia, arm.lower_arm_inertia, arm.hand_racket_inertia)
     centres = tuple(tuple(float(c) for c in r) for r in arm.link_centres_of_mass)
-    return (float(gravity), tuple(float(m) for m in masses), centres,
+    return (float(arm.gravity), tuple(float(m) for m in masses), centres,
             tuple(tuple(tuple(float(v) for v in row) for row in i) for i in inertias))
 
 

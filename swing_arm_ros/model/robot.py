@@ -173,10 +173,6 @@ def _moving_joints(arm: ArmModel) -> _MovingJoints:
 
 
 def _make_moving_joints(arm: ArmModel) -> _MovingJoints:
-    arm = ArmModel(upper_arm_length=float(arm.upper_arm_length),
-                   lower_arm_length=float(arm.lower_arm_length),
-                   hand_racket_length=float(arm.hand_racket_length),
-                   shoulder_height=float(arm.shoulder_height))
     moving = tuple(j for j in robot_joints(arm) if j.kind == 'revolute')
     bases = []
     for joint in moving:
