@@ -1,8 +1,15 @@
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 package_name = 'swing_arm_ros'
+
+# The live nodes' one-posture model in C (swing_arm_ros/model/posture.py). Optional: without a
+# C compiler the package installs and runs on its Python float path (the same results).
+# -ffp-contract=off: no fused multiply-adds, so the C gives the Python path's bits.
+posture_kernel = Extension(
+    'swing_arm_ros.model._posture', ['swing_arm_ros/model/_posture.c'],
+    extra_compile_args=['-O2', '-ffp-contract=off'], optional=True)
 
 setup(
     name=package_name,
@@ -20,7 +27,8 @@ setup(
     ],
     install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'rosbags>=0.11,<0.12',
                       'foxglove-sdk>=0.30,<0.31'],
-    zip_safe=True,
+    ext_modules=[posture_kernel],
+    zip_safe=False,
     maintainer='swing_arm_ros developers',
     maintainer_email='swing-arm-ros@example.org',
     description='A recorded human swing as a live ROS 2 arm-state stream.',

@@ -1,7 +1,12 @@
-"""The single-sample paths of the model (issue 14: the live nodes' N = 1 on Python floats)
-against the vectorized model on random postures, to 1e-12: one model, live and offline."""
+"""The single-sample paths of the model (issue 14: the live nodes' N = 1), on Python floats
+and in the compiled kernel, against the vectorized model on random postures, to 1e-12: one
+model, live and offline. The kernel against the Python floats: bit for bit."""
 
 from __future__ import annotations
+
+import re
+import struct
+import sys
 
 import numpy as np
 import pytest
@@ -10,10 +15,10 @@ from swing_arm_ros.messages import cdr, topics
 from swing_arm_ros.messages.markers import arm_markers_rosbags
 from swing_arm_ros.messages.streaming import JointSample, KinematicsStep, MetricsStep
 from swing_arm_ros.messages.transforms import RobotFrames, tf_message_rosbags
+from swing_arm_ros.model import dynamics, kinematics, metrics, posture
 from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.dynamics import inverse_dynamics, posture_dynamics
-from swing_arm_ros.model.kinematics import (arm_kinematics, point_motion, posture_kinematics,
-                                            rotation_to_quaternion)
+from swing_arm_ros.model.dynamics import inverse_dynamics
+from swing_arm_ros.model.kinematics import arm_kinematics, point_motion, rotation_to_quaternion
 from swing_arm_ros.model.metrics import swing_metrics
 from swing_arm_ros.model.robot import joint_transforms
 
@@ -36,8 +41,22 @@ def _samples():
             RNG.uniform(-2000, 2000, (COUNT, 6)))
 
 
+@pytest.fixture(params=['python', 'compiled'])
+def path(request, monkeypatch):
+    """Each test of the one-sample path runs on Python floats and in the compiled kernel."""
+    if request.param == 'python':
+        monkeypatch.setattr(posture, '_posture', None)
+    return request.param
+
+
+def test_the_compiled_kernel_is_built():
+    # setup.py builds it (optional, for a machine without a C compiler); here it must be.
+    assert posture.COMPILED, 'swing_arm_ros.model._posture is not built: pip install -e .'
+
+
 @pytest.mark.parametrize('arm', ARMS)
-def test_posture_kinematics_equals_the_batch(arm):
+def test_posture_kinematics_equals_the_batch(arm, path):
+    posture_kinematics = posture.posture_kinematics
     q, qd, qdd = _samples()
     batch = arm_kinematics(q, arm, velocities=qd, accelerations=qdd)
     quaternions, motion = rotation_to_quaternion(batch.rotations), point_motion(batch)
@@ -53,7 +72,8 @@ def test_posture_kinematics_equals_the_batch(arm):
 
 
 @pytest.mark.parametrize('arm', ARMS)
-def test_posture_dynamics_equals_the_batch(arm):
+def test_posture_dynamics_equals_the_batch(arm, path):
+    posture_dynamics = posture.posture_dynamics
     q, qd, qdd = _samples()
     batch = inverse_dynamics(q, qd, qdd, arm)
     for i in range(COUNT):
@@ -65,8 +85,10 @@ def test_posture_dynamics_equals_the_batch(arm):
                [batch.kinetic_energy[i], batch.potential_energy[i]])
 
 
-@pytest.mark.parametrize('arm', ARMS)
-def test_metrics_step_equals_swing_metrics_of_the_batch(arm):
+@pytest.mark.parametrize('arm', ARMS + (ArmModel(weight_sets={
+    f'set{k}': tuple(float(k + j) for j in range(6)) for k in range(17)}),))
+def test_metrics_step_equals_swing_metrics_of_the_batch(arm, path):
+    # The third arm has more weight sets than the kernel holds: the Python path serves it.
     q, qd, qdd = _samples()
     qdd[7] = np.nan  # a sample without accelerations (joint_states input)
     points = arm_kinematics(q, arm).positions
@@ -78,7 +100,7 @@ def test_metrics_step_equals_swing_metrics_of_the_batch(arm):
         _close(cdr.decode(topics.METRICS, data).position, expected[i])
 
 
-def test_kinematics_step_publishes_the_batch_values():
+def test_kinematics_step_publishes_the_batch_values(path):
     arm = ArmModel()
     q, qd, qdd = _samples()
     qdd[3] = np.nan  # unknown accelerations: point accelerations NaN
@@ -118,3 +140,81 @@ def test_tf_of_one_sample_equals_rosbags_of_the_vectorized_transforms(arm):
         stamp = 1_700_000_000_000_000_000 + i * 3_500_000
         assert frames.sample(stamp, q[i]) == tf_message_rosbags(stamp, batch, row=i)
         assert frames.samples([stamp], q[i:i + 1])[0] == frames.sample(stamp, q[i])
+
+
+def _bits(values) -> bytes:
+    """The IEEE bits of a flat list of floats (NaN and -0.0 compare as themselves)."""
+    return struct.pack(f'{len(values)}d', *values)
+
+
+@pytest.mark.parametrize('arm', ARMS)
+def test_the_kernel_gives_the_bits_of_the_python_floats(arm):
+    assert posture.COMPILED
+    count = 2000
+    q = RNG.uniform(-3 * np.pi, 3 * np.pi, (count, 6))
+    qd, qdd = RNG.uniform(-40, 40, (count, 6)), RNG.uniform(-2000, 2000, (count, 6))
+    q[:20] = np.round(q[:20] / (np.pi / 2)) * (np.pi / 2)  # quarter turns: exact zeros
+    qdd[20:40] = np.nan
+    constants = metrics.MetricConstants.of(arm)
+    for i in range(count):
+        lists = q[i].tolist(), qd[i].tolist(), qdd[i].tolist()
+        c_kin = posture.posture_kinematics(q[i], qd[i], qdd[i], arm)
+        py_kin = kinematics.posture_kinematics(*lists, arm)
+        for got, expected in zip(c_kin, py_kin):
+            assert _bits(got) == _bits(expected)
+        c_dyn = posture.posture_dynamics(q[i], qd[i], qdd[i], arm)
+        py_dyn = dynamics.posture_dynamics(*lists, arm)
+        assert _bits([*c_dyn[0], *c_dyn[1], *c_dyn[2], *c_dyn[3:]]) == _bits(
+            [*py_dyn[0], *py_dyn[1], *py_dyn[2], *py_dyn[3:]])
+        points = py_kin.points
+        previous = RNG.uniform(0, 2, 3).tolist()
+        values, heights = posture.posture_metrics(
+            arm, positions=q[i], velocities=qd[i], accelerations=qdd[i], points=points,
+            previous_heights=previous, start_heights=None)
+        expected_heights = metrics.posture_heights(constants, points)
+        expected = metrics.posture_metrics(
+            constants, positions=lists[0], velocities=lists[1], accelerations=lists[2],
+            heights=expected_heights, previous_heights=previous,
+            start_heights=expected_heights, dynamics=py_dyn)
+        assert _bits(heights) == _bits(expected_heights)
+        if sys.version_info < (3, 12):  # the kernel adds as 3.11's sum(); 3.12 compensates
+            assert _bits(values) == _bits(expected)
+        else:
+            _close(values, expected)
+
+
+def test_the_kernel_takes_lists_tuples_and_float64_arrays_of_six():
+    arm = ArmModel()
+    q = [0.1, -0.2, 0.3, 0.4, -0.5, 0.6]
+    expected = kinematics.posture_kinematics(q, q, q, arm)
+    strided = np.zeros(12)
+    strided[::2] = q
+    for value in (q, tuple(q), np.array(q), np.array([q]), strided[::2],
+                  [0.1, -0.2, 0.3, 0.4, -0.5, 0.6], np.array(q).astype('<f8')):
+        assert posture.posture_kinematics(value, q, q, arm) == expected
+
+
+@pytest.mark.parametrize('value, error, message', [
+    ([0.0] * 5, ValueError, 'positions: expected 6 values, got 5'),
+    (np.zeros(7), ValueError, "positions: expected six float64 values, got an array of "
+                              "format 'd' with 7 values"),
+    (np.zeros(6, dtype=np.float32), ValueError, "format 'f'"),
+    (np.zeros((2, 6)), ValueError, 'with 12 values'),
+    ('abcdef', TypeError, 'positions: expected six floats, got str'),
+    ([0.0] * 5 + ['x'], TypeError, 'must be real number, not str'),
+])
+def test_the_kernel_refuses_what_is_not_six_floats_in_one_line(value, error, message):
+    with pytest.raises(error, match=re.escape(message)):
+        posture.posture_kinematics(value, [0.0] * 6, [0.0] * 6, ArmModel())
+
+
+def test_the_kernel_refuses_constants_it_was_not_built_for():
+    from swing_arm_ros.model import _posture
+    with pytest.raises(TypeError, match='arm constants: expected'):
+        _posture.kinematics(b'12', [0.0] * 6, [0.0] * 6, [0.0] * 6)
+    bad = bytearray(posture.kernel_constants(ArmModel()))
+    bad[:8] = struct.pack('=d', 99.0)  # 99 DH rows
+    with pytest.raises(ValueError, match='out of range'):
+        _posture.dynamics(bytes(bad), [0.0] * 6, [0.0] * 6, [0.0] * 6)
+    with pytest.raises(TypeError, match='takes 4 arguments'):
+        _posture.kinematics(posture.kernel_constants(ArmModel()))

@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 
 from ..model.arm_model import ArmModel
-from ..model.dynamics import posture_dynamics
-from ..model.kinematics import JOINT_NAMES, POINT_MOTION_NAMES, posture_kinematics
-from ..model.metrics import MetricConstants, metric_names, posture_heights, posture_metrics
+from ..model.kinematics import JOINT_NAMES, POINT_MOTION_NAMES
+from ..model.metrics import metric_names
+from ..model.posture import posture_kinematics, posture_metrics
 from . import cdr, topics
 from .markers import MarkerStyle, arm_markers
 
@@ -268,7 +268,6 @@ class MetricsStep:
     def arm(self, arm: ArmModel) -> None:
         self._arm = arm
         self.names = metric_names(arm)
-        self._constants = MetricConstants.of(arm)
 
     def restart(self) -> None:
         """Forget the eq. 9 references: the next sample starts a new swing."""
@@ -276,15 +275,12 @@ class MetricsStep:
 
     def __call__(self, sample: JointSample, points: np.ndarray) -> bytes:
         points = np.asarray(points, dtype=float).ravel().tolist()
-        heights = posture_heights(self._constants, points)
+        values, heights = posture_metrics(
+            self._arm, positions=sample.positions, velocities=sample.velocities,
+            accelerations=sample.accelerations, points=points,
+            previous_heights=self.previous_heights, start_heights=self.start_heights)
         if self.start_heights is None:
             self.start_heights = heights
-        q, qd, qdd = (sample.positions.tolist(), sample.velocities.tolist(),
-                      sample.accelerations.tolist())
-        values = posture_metrics(
-            self._constants, positions=q, velocities=qd, accelerations=qdd, heights=heights,
-            previous_heights=heights if self.previous_heights is None else self.previous_heights,
-            start_heights=self.start_heights, dynamics=posture_dynamics(q, qd, qdd, self._arm))
         self.previous_heights = heights
         return cdr.named_scalars(sample.stamp_ns, self.names, values)
 

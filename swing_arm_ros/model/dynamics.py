@@ -102,7 +102,7 @@ def posture_dynamics(positions, velocities, accelerations, arm: ArmModel) -> Pos
     frames, _, _ = chain_frames(positions, arm, velocities=velocities,
                                 accelerations=accelerations)
     axes, origins = frames.axes, frames.origins
-    gravity, masses, centres, inertias = _link_constants(arm)
+    gravity, masses, centres, inertias = link_constants(arm)
     forces, moments, com_world = {}, {}, {}
     kinetic = potential = 0.0
     for link, frame in enumerate(LINK_FRAMES):
@@ -177,7 +177,7 @@ def _inverse_dynamics(positions: np.ndarray, velocities: np.ndarray,
     frames, n, scalar = chain_frames(positions, arm, velocities=velocities,
                                      accelerations=accelerations)
     axes, origins = frames.axes, frames.origins
-    gravity, masses, centres, inertias = _link_constants(arm)
+    gravity, masses, centres, inertias = link_constants(arm)
     forces, moments, com_world = {}, {}, {}
     kinetic = potential = 0.0
     for link, frame in enumerate(LINK_FRAMES):
@@ -217,10 +217,10 @@ def _inverse_dynamics(positions: np.ndarray, velocities: np.ndarray,
                        potential_energy=_column(potential, n, scalar))
 
 
-def _link_constants(arm: ArmModel) -> tuple[float, tuple, tuple, tuple]:
+def link_constants(arm: ArmModel) -> tuple[float, tuple, tuple, tuple]:
     """(gravity, masses, centres of mass in the link frames, inertias) as Python floats,
     kept on the arm (:meth:`ArmModel.derived`): a live node's every sample has the same arm."""
-    return arm.derived(_link_constants, _arm_link_constants)
+    return arm.derived(link_constants, _arm_link_constants)
 
 
 def _arm_link_constants(arm: ArmModel) -> tuple[float, tuple, tuple, tuple]:

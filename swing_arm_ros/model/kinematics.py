@@ -168,6 +168,12 @@ def _chain_constants(table: tuple, arm: ArmModel) -> tuple:
             float(arm.shoulder_height))
 
 
+def chain_constants(arm: ArmModel, table: tuple = DH_TABLE) -> tuple:
+    """:func:`_chain_constants` of ``table`` and ``arm``, kept on the arm."""
+    key = _chain_constants if table is DH_TABLE else (_chain_constants, table)  # no hashing
+    return arm.derived(key, functools.partial(_chain_constants, table))
+
+
 class ChainFrames(NamedTuple):
     """Per frame 0..len(rows) of a DH table, as 3-tuples of components (floats or (N,)
     arrays): axes (x, y, z), origin, origin velocity and acceleration, angular velocity and
@@ -340,9 +346,7 @@ def chain_frames(positions: np.ndarray, arm: ArmModel, *,
     arithmetic, the same bits). The shared first step of :func:`arm_kinematics` and of the
     inverse dynamics (:mod:`.dynamics`), which need the frames' angular motion as well.
     """
-    key = _chain_constants if table is DH_TABLE else (_chain_constants, table)  # no hashing
-    rows, joints, offsets, offset_list, shoulder_height = arm.derived(
-        key, functools.partial(_chain_constants, table))
+    rows, joints, offsets, offset_list, shoulder_height = chain_constants(arm, table)
     q_list = _posture_list(positions)
     if q_list is None:
         q = _as_batch(positions)

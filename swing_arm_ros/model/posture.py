@@ -1,0 +1,140 @@
+"""One posture of the model: the live nodes' N = 1, through the compiled kernel.
+
+:func:`posture_kinematics` (eqs. 1-4, Figure 8: the joint points, their orientations and
+motion), :func:`posture_dynamics` (the recursive Newton-Euler inverse dynamics of
+:mod:`.dynamics`) and :func:`posture_metrics` (eqs. 7-10 and the costs after them,
+:mod:`.metrics`) of one sample. They run in C (``_posture.c``, built with the package) when
+the kernel is built, else on Python floats (:func:`.kinematics.posture_kinematics`,
+:func:`.dynamics.posture_dynamics`, :func:`.metrics.posture_metrics`). The C code is the
+Python float path line for line, in the same order of operations and without fused
+multiply-adds, so the kinematics and dynamics give the same bits (tested on random
+postures); the metrics' sums are Python 3.11's (3.12 compensates its ``sum``: the same to
+1e-15). Both paths are tested against the vectorized model to 1e-12: live and offline stay
+one model.
+
+Why C: at N = 1 the model is some 600 float operations, and CPython spends about 50 ns on
+each (a box per result), so the chain and the inverse dynamics cost 25-35 us a sample on
+Python floats against about 1 us in C. ``swing-arm bench`` times both.
+"""
+
+from __future__ import annotations
+
+import struct
+
+from . import dynamics, kinematics, metrics
+from .arm_model import ArmModel
+from .dynamics import LINK_FRAMES, PostureDynamics
+from .kinematics import ORIGIN_FRAMES, POINT_FRAMES, PostureKinematics
+from .metrics import MetricConstants
+from .range_of_motion import (_PENALTY_PHASE, _PENALTY_POWER, _PENALTY_SLOPE, DISCOMFORT_G,
+                              DISCOMFORT_JOINT_WEIGHTS, RANGE_TOLERANCE_RAD)
+
+try:
+    from . import _posture
+except ImportError:  # not built (no C compiler when the package was installed)
+    _posture = None
+
+#: Whether the compiled kernel is in use (else the Python float path).
+COMPILED = _posture is not None
+
+#: The kernel's struct Constants: header (rows, shoulder height, gravity), the point, origin
+#: and link frames, 12 rows of 8 fields, masses, centres of mass, inertias.
+_MAX_ROWS = 12
+_LAYOUT = struct.Struct(f'={3 + 4 + 4 + 3 + _MAX_ROWS * 8 + 3 + 9 + 27}d')
+#: Its struct MetricConstants: the weight set count, 16 sets of 6 weights, the neutral
+#: posture, centre-of-mass fractions, m |g| and its square, joint limits, discomfort weights
+#: and the discomfort's five constants. An arm with more weight sets takes the Python path.
+_MAX_SETS = 16
+_METRIC_LAYOUT = struct.Struct(f'={1 + _MAX_SETS * 6 + 6 + 3 + 3 + 3 + 6 + 6 + 6 + 5}d')
+if COMPILED and (_posture.CONSTANT_COUNT * 8 != _LAYOUT.size
+                 or _posture.METRIC_CONSTANT_COUNT * 8 != _METRIC_LAYOUT.size
+                 or (_posture.MAX_ROWS, _posture.MAX_SETS) != (_MAX_ROWS, _MAX_SETS)):
+    raise ImportError('swing_arm_ros.model._posture was built from another version of '
+                      '_posture.c; reinstall the package')
+
+
+def kernel_constants(arm: ArmModel) -> bytes:
+    """``arm``'s constants as the kernel reads them (kept on the arm)."""
+    return arm.derived(kernel_constants, _pack_constants)
+
+
+def _pack_constants(arm: ArmModel) -> bytes:
+    rows, _, _, _, shoulder_height = kinematics.chain_constants(arm)
+    gravity, masses, centres, inertias = dynamics.link_constants(arm)
+    fields = [float(len(rows)), shoulder_height, gravity, *map(float, POINT_FRAMES),
+              *map(float, ORIGIN_FRAMES), *map(float, LINK_FRAMES)]
+    for joint, offset, constant, d, a, (ca, sa) in rows:
+        ct, st = constant if joint is None else (0.0, 0.0)
+        fields += [-1.0 if joint is None else float(joint), ct, st, offset, d, a, ca, sa]
+    fields += [0.0] * (8 * (_MAX_ROWS - len(rows)))
+    fields += masses
+    fields += [c for centre in centres for c in centre]
+    fields += [v for inertia in inertias for row in inertia for v in row]
+    return _LAYOUT.pack(*fields)
+
+
+def metric_constants(arm: ArmModel) -> MetricConstants:
+    """:meth:`.metrics.MetricConstants.of` ``arm``, kept on the arm."""
+    return arm.derived(metric_constants, MetricConstants.of)
+
+
+def _kernel_metric_constants(arm: ArmModel) -> bytes | None:
+    """``arm``'s metric constants as the kernel reads them, or None if it has more weight
+    sets than the kernel holds (kept on the arm)."""
+    return arm.derived(_kernel_metric_constants, _pack_metric_constants)
+
+
+def _pack_metric_constants(arm: ArmModel) -> bytes | None:
+    constants = metric_constants(arm)
+    sets = constants.weight_sets
+    if len(sets) > _MAX_SETS:
+        return None
+    fields = [float(len(sets)), *(w for ws in sets for w in ws)]
+    fields += [0.0] * (6 * (_MAX_SETS - len(sets)))
+    fields += [*constants.neutral, *constants.com_fractions, *constants.weights_mg,
+               *constants.weights_mg2, *(lo for lo, _ in constants.limits),
+               *(hi for _, hi in constants.limits), *map(float, DISCOMFORT_JOINT_WEIGHTS),
+               _PENALTY_SLOPE, _PENALTY_PHASE, float(_PENALTY_POWER), DISCOMFORT_G,
+               RANGE_TOLERANCE_RAD]
+    return _METRIC_LAYOUT.pack(*fields)
+
+
+def posture_kinematics(positions, velocities, accelerations, arm: ArmModel) -> PostureKinematics:
+    """:func:`.kinematics.posture_kinematics` of one posture (six values each, rad, rad/s,
+    rad/s^2: lists, tuples or float64 arrays), in C when the kernel is built."""
+    if _posture is None:
+        return kinematics.posture_kinematics(positions, velocities, accelerations, arm)
+    return PostureKinematics._make(_posture.kinematics(
+        kernel_constants(arm), positions, velocities, accelerations))
+
+
+def posture_dynamics(positions, velocities, accelerations, arm: ArmModel) -> PostureDynamics:
+    """:func:`.dynamics.posture_dynamics` of one sample, in C when the kernel is built."""
+    if _posture is None:
+        return dynamics.posture_dynamics(positions, velocities, accelerations, arm)
+    return PostureDynamics._make(_posture.dynamics(
+        kernel_constants(arm), positions, velocities, accelerations))
+
+
+
+def posture_metrics(arm: ArmModel, *, positions, velocities, accelerations, points: list,
+                    previous_heights: list | None,
+                    start_heights: list | None) -> tuple[list[float], list[float]]:
+    """(the metrics in :func:`.metrics.metric_names` order, the centre-of-mass heights) of
+    one sample (eqs. 7-10, then the dynamics, discomfort and range of motion):
+    :func:`.metrics.posture_metrics` with :func:`posture_dynamics`, in C when the kernel is
+    built. ``points`` are the joint points (12 floats, x y z of each); eq. 9 compares the
+    heights with ``previous_heights`` and ``start_heights`` (None: with themselves)."""
+    packed = None if _posture is None else _kernel_metric_constants(arm)
+    if packed is not None:
+        return _posture.metrics(kernel_constants(arm), packed, positions, velocities,
+                                accelerations, points, previous_heights, start_heights)
+    constants = metric_constants(arm)
+    heights = metrics.posture_heights(constants, points)
+    q, qd, qdd = (kinematics._one_posture(v) for v in (positions, velocities, accelerations))
+    values = metrics.posture_metrics(
+        constants, positions=q, velocities=qd, accelerations=qdd, heights=heights,
+        previous_heights=heights if previous_heights is None else previous_heights,
+        start_heights=heights if start_heights is None else start_heights,
+        dynamics=dynamics.posture_dynamics(q, qd, qdd, arm))
+    return values, heights
