@@ -8,6 +8,11 @@
   <maintainer email="swing-arm-ros@example.org">swing_arm_ros developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- The live nodes' one-posture model is a small C extension (swing_arm_ros/model/_posture.c),
+       built by setup.py when a C compiler and the Python headers are there; without them the
+       package installs and runs on its Python float path (the same results, slower). -->
+  <build_depend>python3-dev</build_depend>
+
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -47,3 +47,11 @@ def test_colcon_build_installs_executables_and_ament_index(tmp_path):
                          text=True, check=False)
     assert run.returncode == 0, run.stderr
     assert f'swing: {share / "data" / "federer_forehand.csv"}' in run.stdout
+
+    # colcon built the compiled kernel into the installed package, and the nodes use it.
+    assert list(site.glob('swing_arm_ros/model/_posture*.so'))
+    check = subprocess.run([sys.executable, '-c', 'from swing_arm_ros.model import posture; '
+                            'print(posture.COMPILED, posture._posture.__file__)'],
+                           cwd=tmp_path, env=env, capture_output=True, text=True, check=False)
+    assert check.returncode == 0, check.stderr
+    assert check.stdout.startswith(f'True {site}'), check.stdout

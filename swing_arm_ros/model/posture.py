@@ -116,7 +116,6 @@ def posture_dynamics(positions, velocities, accelerations, arm: ArmModel) -> Pos
         kernel_constants(arm), positions, velocities, accelerations))
 
 
-
 def posture_metrics(arm: ArmModel, *, positions, velocities, accelerations, points: list,
                     previous_heights: list | None,
                     start_heights: list | None) -> tuple[list[float], list[float]]:

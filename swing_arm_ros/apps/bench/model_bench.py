@@ -276,6 +276,7 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
                                        decode_joint_sample, decode_pose_points,
                                        sample_from_trajectory)
     from ...messages.transforms import RobotFrames
+    from ...model import posture
     from ...model.arm_model import ArmModel
     from ...model.dynamics import posture_dynamics
     from ...model.kinematics import (POINT_MOTION_NAMES, arm_kinematics, point_motion,
@@ -326,9 +327,18 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
         topics.JOINT_TRAJECTORY, sample_from_trajectory, jt_bytes))
     part('fk_chain_n1 (arm_kinematics)', lambda: arm_kinematics(q, arm, velocities=qd,
                                                                 accelerations=qdd))
-    part('posture_kinematics (FK, quaternions, motion)', lambda: posture_kinematics(
-        q, qd, qdd, arm))
-    part('posture_dynamics (RNEA)', lambda: posture_dynamics(q, qd, qdd, arm))
+    # the live nodes' one-posture model: the compiled kernel (if built) and the Python floats
+    kernel = 'compiled kernel' if posture.COMPILED else 'not built: Python floats'
+    ql, qdl, qddl = q.tolist(), qd.tolist(), qdd.tolist()
+    part(f'posture_kinematics (FK, quaternions, motion; {kernel})',
+         lambda: posture.posture_kinematics(q, qd, qdd, arm))
+    part('posture_kinematics (Python floats)', lambda: posture_kinematics(ql, qdl, qddl, arm))
+    part(f'posture_dynamics (RNEA; {kernel})', lambda: posture.posture_dynamics(q, qd, qdd, arm))
+    part('posture_dynamics (Python floats)', lambda: posture_dynamics(ql, qdl, qddl, arm))
+    point_list = points.ravel().tolist()
+    part(f'posture_metrics (RNEA and eqs. 7-10; {kernel})', lambda: posture.posture_metrics(
+        arm, positions=q, velocities=qd, accelerations=qdd, points=point_list,
+        previous_heights=None, start_heights=None))
     part('point_motion_n1', lambda: point_motion(kin))
     part('quaternions_n1', lambda: kin.quaternions())
     part('serialize_pose_array', lambda: cdr.pose_array(stamp, kin.positions[0],
