@@ -15,7 +15,7 @@ from swing_arm_ros.messages import cdr, topics
 from swing_arm_ros.messages.markers import arm_markers_rosbags
 from swing_arm_ros.messages.streaming import JointSample, KinematicsStep, MetricsStep
 from swing_arm_ros.messages.transforms import RobotFrames, tf_message_rosbags
-from swing_arm_ros.model import dynamics, kinematics, metrics, posture
+from swing_arm_ros.model import dynamics, kinematics, metrics, posture, robot
 from swing_arm_ros.model.arm_model import ArmModel
 from swing_arm_ros.model.dynamics import inverse_dynamics
 from swing_arm_ros.model.kinematics import arm_kinematics, point_motion, rotation_to_quaternion
@@ -129,7 +129,7 @@ def test_kinematics_step_publishes_the_batch_values(path):
 
 
 @pytest.mark.parametrize('arm', ARMS)
-def test_tf_of_one_sample_equals_rosbags_of_the_vectorized_transforms(arm):
+def test_tf_of_one_sample_equals_rosbags_of_the_vectorized_transforms(arm, path):
     frames = RobotFrames(arm)
     q, _, _ = _samples()
     q[10:] *= 3  # beyond half a turn too, where cos(q/2) < 0
@@ -181,6 +181,20 @@ def test_the_kernel_gives_the_bits_of_the_python_floats(arm):
             assert _bits(values) == _bits(expected)
         else:
             _close(values, expected)
+
+
+@pytest.mark.parametrize('arm', ARMS)
+def test_the_kernels_joint_transforms_are_the_bits_of_the_python_floats(arm):
+    assert posture.COMPILED
+    q = RNG.uniform(-3 * np.pi, 3 * np.pi, (2000, 6))
+    q[:20] = np.round(q[:20] / (np.pi / 2)) * (np.pi / 2)
+    for row in q:
+        parents, children, values = posture.posture_joint_transforms(row, arm)
+        expected = robot.posture_joint_transforms(row, arm)
+        assert (parents, children) == expected[:2]
+        assert len(values) == len(expected[2]) == 6
+        for got, want in zip(values, expected[2]):
+            assert _bits(got) == _bits(want)
 
 
 def test_the_kernel_takes_lists_tuples_and_float64_arrays_of_six():

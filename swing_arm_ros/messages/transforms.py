@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from ..model.arm_model import ArmModel
-from ..model.robot import (JointFrames, joint_transforms, posture_joint_transforms,
-                           static_transforms)
+from ..model.posture import posture_joint_transforms
+from ..model.robot import JointFrames, joint_transforms, static_transforms
 from ..model.urdf import urdf_xml
 from .cdr import TYPESTORE, header
 from .templates import CdrTemplate, Slot

@@ -6,9 +6,12 @@
  *                 rigid-body recursion for the frames' motion;
  *   quaternion()  quaternions._quaternion_scalar (Shepperd's method);
  *   kinematics()  kinematics.posture_kinematics: joint points, orientations, point motion;
- *   dynamics()    dynamics.posture_dynamics: the recursive Newton-Euler inverse dynamics.
+ *   dynamics()    dynamics.posture_dynamics: the recursive Newton-Euler inverse dynamics;
+ *   metrics()     metrics.posture_metrics with the dynamics: eqs. 7-10 and the costs after;
+ *   joint_transforms()  robot.posture_joint_transforms: the revolute joints' /tf.
  *
- * The arm's constants come as one bytes object packed by posture.py (struct Constants).
+ * The arm's constants come as bytes objects packed by posture.py (struct Constants,
+ * MetricConstants, JointConstants), made once per arm.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -594,6 +597,68 @@ metrics(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
     return Py_BuildValue("(NN)", values_out, heights_out);
 }
 
+#define MAX_MOVING 16
+
+/* The revolute joints of robot.posture_joint_transforms (struct JointConstants of posture.py):
+ * per joint its q index, origin xyz and the quaternions A and B of its rotation
+ * cos(q/2) A + sin(q/2) B. */
+enum { J_INDEX, J_X, J_Y, J_Z, J_A, J_B = J_A + 4, JOINT_FIELDS = J_B + 4 };
+
+typedef struct {
+    double joints;
+    double joint[MAX_MOVING][JOINT_FIELDS];
+} JointConstants;
+
+#define JOINT_CONSTANT_COUNT (sizeof(JointConstants) / sizeof(double))
+
+/* joint_transforms(joint_constants, positions) -> [(x, y, z, qx, qy, qz, qw), ...] per
+ * revolute joint: robot.posture_joint_transforms' values (a live node's /tf). */
+static PyObject *
+joint_transforms(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)module;
+    JointConstants jc;
+    double q[JOINTS];
+    if (nargs != 2) {
+        PyErr_Format(PyExc_TypeError, "joint_transforms() takes 2 arguments (joint "
+                     "constants, positions), got %zd", nargs);
+        return NULL;
+    }
+    if (!PyBytes_CheckExact(args[0])
+        || PyBytes_GET_SIZE(args[0]) != (Py_ssize_t)sizeof(JointConstants)) {
+        PyErr_Format(PyExc_TypeError, "joint constants: expected %zd bytes from posture.py",
+                     (Py_ssize_t)sizeof(JointConstants));
+        return NULL;
+    }
+    memcpy(&jc, PyBytes_AS_STRING(args[0]), sizeof(JointConstants));
+    int count = (int)jc.joints, ok = count >= 0 && count <= MAX_MOVING && jc.joints == count;
+    for (int i = 0; ok && i < count; i++)
+        ok = jc.joint[i][J_INDEX] >= 0 && jc.joint[i][J_INDEX] < JOINTS;
+    if (!ok) {
+        PyErr_SetString(PyExc_ValueError, "joint constants: a count or index is out of range");
+        return NULL;
+    }
+    if (read_six(args[1], q, "positions"))
+        return NULL;
+    PyObject *list = PyList_New(count);
+    if (list == NULL)
+        return NULL;
+    for (int i = 0; i < count; i++) {
+        const double *j = jc.joint[i], *a = j + J_A, *b = j + J_B;
+        double half = 0.5 * q[(int)j[J_INDEX]], c = cos(half), s = sin(half);
+        /* + 0.0 makes a zero component +0.0 whatever the signs of its terms */
+        PyObject *item = Py_BuildValue("(ddddddd)", j[J_X], j[J_Y], j[J_Z],
+                                       c * a[0] + s * b[0] + 0.0, c * a[1] + s * b[1] + 0.0,
+                                       c * a[2] + s * b[2] + 0.0, c * a[3] + s * b[3] + 0.0);
+        if (item == NULL) {
+            Py_DECREF(list);
+            return NULL;
+        }
+        PyList_SET_ITEM(list, i, item);
+    }
+    return list;
+}
+
 static PyMethodDef methods[] = {
     {"kinematics", (PyCFunction)(void (*)(void))kinematics, METH_FASTCALL,
      "kinematics(constants, positions, velocities, accelerations) -> (points, quaternions, "
@@ -605,6 +670,9 @@ static PyMethodDef methods[] = {
     {"metrics", (PyCFunction)(void (*)(void))metrics, METH_FASTCALL,
      "metrics(constants, metric_constants, positions, velocities, accelerations, points, "
      "previous_heights, start_heights) -> (values, heights): posture.posture_metrics."},
+    {"joint_transforms", (PyCFunction)(void (*)(void))joint_transforms, METH_FASTCALL,
+     "joint_transforms(joint_constants, positions) -> [(x, y, z, qx, qy, qz, qw), ...]: "
+     "robot.posture_joint_transforms' values."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -623,7 +691,9 @@ PyInit__posture(void)
     if (PyModule_AddIntConstant(module, "CONSTANT_COUNT", (long)CONSTANT_COUNT)
         || PyModule_AddIntConstant(module, "MAX_ROWS", MAX_ROWS)
         || PyModule_AddIntConstant(module, "METRIC_CONSTANT_COUNT", (long)METRIC_CONSTANT_COUNT)
-        || PyModule_AddIntConstant(module, "MAX_SETS", MAX_SETS)) {
+        || PyModule_AddIntConstant(module, "MAX_SETS", MAX_SETS)
+        || PyModule_AddIntConstant(module, "JOINT_CONSTANT_COUNT", (long)JOINT_CONSTANT_COUNT)
+        || PyModule_AddIntConstant(module, "MAX_MOVING", MAX_MOVING)) {
         Py_DECREF(module);
         return NULL;
     }

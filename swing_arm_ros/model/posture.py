@@ -2,15 +2,16 @@
 
 :func:`posture_kinematics` (eqs. 1-4, Figure 8: the joint points, their orientations and
 motion), :func:`posture_dynamics` (the recursive Newton-Euler inverse dynamics of
-:mod:`.dynamics`) and :func:`posture_metrics` (eqs. 7-10 and the costs after them,
-:mod:`.metrics`) of one sample. They run in C (``_posture.c``, built with the package) when
+:mod:`.dynamics`), :func:`posture_metrics` (eqs. 7-10 and the costs after them,
+:mod:`.metrics`) and :func:`posture_joint_transforms` (the revolute joints' /tf,
+:mod:`.robot`) of one sample. They run in C (``_posture.c``, built with the package) when
 the kernel is built, else on Python floats (:func:`.kinematics.posture_kinematics`,
-:func:`.dynamics.posture_dynamics`, :func:`.metrics.posture_metrics`). The C code is the
-Python float path line for line, in the same order of operations and without fused
-multiply-adds, so the kinematics and dynamics give the same bits (tested on random
-postures); the metrics' sums are Python 3.11's (3.12 compensates its ``sum``: the same to
-1e-15). Both paths are tested against the vectorized model to 1e-12: live and offline stay
-one model.
+:func:`.dynamics.posture_dynamics`, :func:`.metrics.posture_metrics`,
+:func:`.robot.posture_joint_transforms`). The C code is the Python float path line for line,
+in the same order of operations and without fused multiply-adds, so it gives the same bits
+(tested on random postures; the metrics' sums are Python 3.11's, and 3.12 compensates its
+``sum``: the same to 1e-15). Both paths are tested against the vectorized model to 1e-12:
+live and offline stay one model.
 
 Why C: at N = 1 the model is some 600 float operations, and CPython spends about 50 ns on
 each (a box per result), so the chain and the inverse dynamics cost 25-35 us a sample on
@@ -21,7 +22,7 @@ from __future__ import annotations
 
 import struct
 
-from . import dynamics, kinematics, metrics
+from . import dynamics, kinematics, metrics, robot
 from .arm_model import ArmModel
 from .dynamics import LINK_FRAMES, PostureDynamics
 from .kinematics import ORIGIN_FRAMES, POINT_FRAMES, PostureKinematics
@@ -46,9 +47,15 @@ _LAYOUT = struct.Struct(f'={3 + 4 + 4 + 3 + _MAX_ROWS * 8 + 3 + 9 + 27}d')
 #: and the discomfort's five constants. An arm with more weight sets takes the Python path.
 _MAX_SETS = 16
 _METRIC_LAYOUT = struct.Struct(f'={1 + _MAX_SETS * 6 + 6 + 3 + 3 + 3 + 6 + 6 + 6 + 5}d')
+#: Its struct JointConstants: the revolute joint count, then per joint (16 at most) its q
+#: index, origin xyz and the quaternions A and B of :data:`.robot.MovingJoints.bases`.
+_MAX_MOVING = 16
+_JOINT_LAYOUT = struct.Struct(f'={1 + _MAX_MOVING * 12}d')
 if COMPILED and (_posture.CONSTANT_COUNT * 8 != _LAYOUT.size
                  or _posture.METRIC_CONSTANT_COUNT * 8 != _METRIC_LAYOUT.size
-                 or (_posture.MAX_ROWS, _posture.MAX_SETS) != (_MAX_ROWS, _MAX_SETS)):
+                 or _posture.JOINT_CONSTANT_COUNT * 8 != _JOINT_LAYOUT.size
+                 or (_posture.MAX_ROWS, _posture.MAX_SETS, _posture.MAX_MOVING)
+                 != (_MAX_ROWS, _MAX_SETS, _MAX_MOVING)):
     raise ImportError('swing_arm_ros.model._posture was built from another version of '
                       '_posture.c; reinstall the package')
 
@@ -137,3 +144,31 @@ def posture_metrics(arm: ArmModel, *, positions, velocities, accelerations, poin
         start_heights=heights if start_heights is None else start_heights,
         dynamics=dynamics.posture_dynamics(q, qd, qdd, arm))
     return values, heights
+
+
+def _kernel_joint_constants(arm: ArmModel) -> bytes | None:
+    """``arm``'s revolute joints as the kernel reads them, or None if there are more than it
+    holds (kept on the arm)."""
+    return arm.derived(_kernel_joint_constants, _pack_joint_constants)
+
+
+def _pack_joint_constants(arm: ArmModel) -> bytes | None:
+    moving = robot.moving_joints(arm)
+    if len(moving.joints) > _MAX_MOVING:
+        return None
+    fields = [float(len(moving.joints))]
+    for joint, (a, b) in zip(moving.joints, moving.bases):
+        fields += [float(joint.q_index), *joint.xyz, *a, *b]
+    fields += [0.0] * (12 * (_MAX_MOVING - len(moving.joints)))
+    return _JOINT_LAYOUT.pack(*fields)
+
+
+def posture_joint_transforms(positions, arm: ArmModel) -> tuple[tuple[str, ...],
+                                                                tuple[str, ...], list]:
+    """:func:`.robot.posture_joint_transforms` of one posture (parents, children, per joint
+    x, y, z, qx, qy, qz, qw), in C when the kernel is built."""
+    packed = None if _posture is None else _kernel_joint_constants(arm)
+    if packed is None:
+        return robot.posture_joint_transforms(positions, arm)
+    moving = robot.moving_joints(arm)
+    return moving.parents, moving.children, _posture.joint_transforms(packed, positions)

@@ -155,8 +155,8 @@ def static_transforms(arm: ArmModel) -> JointFrames:
         quaternions=np.array([[_quaternion_of_matrix(rpy_matrix(j.rpy)) for j in fixed]]))
 
 
-class _MovingJoints(NamedTuple):
-    """An arm's revolute joints as its /tf needs them (:func:`_moving_joints`)."""
+class MovingJoints(NamedTuple):
+    """An arm's revolute joints as its /tf needs them (:func:`moving_joints`)."""
 
     joints: tuple[RobotJoint, ...]
     parents: tuple[str, ...]
@@ -167,18 +167,18 @@ class _MovingJoints(NamedTuple):
     bases: tuple[tuple[tuple, tuple], ...]
 
 
-def _moving_joints(arm: ArmModel) -> _MovingJoints:
+def moving_joints(arm: ArmModel) -> MovingJoints:
     """The revolute joints of an arm (kept on the arm: a live node asks every sample)."""
-    return arm.derived(_moving_joints, _make_moving_joints)
+    return arm.derived(moving_joints, _make_moving_joints)
 
 
-def _make_moving_joints(arm: ArmModel) -> _MovingJoints:
+def _make_moving_joints(arm: ArmModel) -> MovingJoints:
     moving = tuple(j for j in robot_joints(arm) if j.kind == 'revolute')
     bases = []
     for joint in moving:
         origin = _quaternion_of_matrix(rpy_matrix(joint.rpy))
         bases.append((origin, _quaternion_product(origin, (*joint.axis, 0.0))))
-    return _MovingJoints(moving, tuple(j.parent for j in moving),
+    return MovingJoints(moving, tuple(j.parent for j in moving),
                          tuple(j.child for j in moving), tuple(bases))
 
 
@@ -199,7 +199,7 @@ def joint_transforms(positions: np.ndarray, arm: ArmModel) -> JointFrames:
     runs on Python floats, with the same result.
     """
     q = np.atleast_2d(np.asarray(positions, dtype=float))
-    moving = _moving_joints(arm)
+    moving = moving_joints(arm)
     n = q.shape[0]
     translations = np.empty((n, len(moving.joints), 3))
     translations[:] = [j.xyz for j in moving.joints]
@@ -226,7 +226,7 @@ def posture_joint_transforms(positions, arm: ArmModel) -> tuple[tuple[str, ...],
     """:func:`joint_transforms` of one posture (six angles, rad) as (parents, children, per
     joint its seven numbers x, y, z, qx, qy, qz, qw): Python floats for a live node's /tf."""
     angles = positions.tolist() if isinstance(positions, np.ndarray) else list(positions)
-    moving = _moving_joints(arm)
+    moving = moving_joints(arm)
     values = []
     for joint, basis in zip(moving.joints, moving.bases):
         half = 0.5 * angles[joint.q_index]
