@@ -179,7 +179,7 @@ def _make_moving_joints(arm: ArmModel) -> MovingJoints:
         origin = _quaternion_of_matrix(rpy_matrix(joint.rpy))
         bases.append((origin, _quaternion_product(origin, (*joint.axis, 0.0))))
     return MovingJoints(moving, tuple(j.parent for j in moving),
-                         tuple(j.child for j in moving), tuple(bases))
+                        tuple(j.child for j in moving), tuple(bases))
 
 
 def _rotation(basis: tuple[tuple, tuple], c, s) -> tuple:
