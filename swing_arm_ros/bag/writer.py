@@ -25,6 +25,7 @@ Formats (keyword options of :class:`SwingBagWriter`):
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import os
 import re
 from importlib.metadata import PackageNotFoundError
@@ -95,7 +96,10 @@ def check_bag_path(path: Path | str) -> Path:
     return path
 
 
+@functools.cache
 def _recorded_by() -> str:
+    """Who wrote the bag (kept: the package lookup costs some 2 ms, and a split bag opens a
+    part every second)."""
     try:
         rosbags = _package_version('rosbags')
     except PackageNotFoundError:  # pragma: no cover - rosbags is imported above

@@ -293,7 +293,10 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
     stamp = time.time_ns()
     q, qd, qdd = (trajectory.positions(t), trajectory.velocities(t),
                   trajectory.accelerations(t))
-    jt_bytes = cdr.joint_trajectory(stamp, t, q, qd, qdd)
+    jt_bytes = cdr.joint_trajectory(stamp, t, q, qd, qdd)  # rosbags' rows: the same since 14
+    # what trajectory_node publishes, and the kinematics and metrics nodes decode: with effort
+    live_jt_bytes = cdr.joint_trajectory(stamp, t, q, qd, qdd,
+                                         effort=posture.posture_dynamics(q, qd, qdd, arm).torques)
     js_bytes = cdr.joint_state(stamp, q, qd)
     sample = sample_from_trajectory(cdr.decode(topics.JOINT_TRAJECTORY, jt_bytes))
     kinematics_step = KinematicsStep(arm)
@@ -324,7 +327,7 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
     part('decode_and_sample_from_trajectory (rosbags)', lambda: sample_from_trajectory(
         cdr.decode(topics.JOINT_TRAJECTORY, jt_bytes)))
     part('decode_joint_sample', lambda: decode_joint_sample(
-        topics.JOINT_TRAJECTORY, sample_from_trajectory, jt_bytes))
+        topics.JOINT_TRAJECTORY, sample_from_trajectory, live_jt_bytes))
     part('fk_chain_n1 (arm_kinematics)', lambda: arm_kinematics(q, arm, velocities=qd,
                                                                 accelerations=qdd))
     # the live nodes' one-posture model: the compiled kernel (if built) and the Python floats
