@@ -76,12 +76,21 @@ class SplitBagWriter:
         self._spare: Future | None = None
         self._closer = ThreadPoolExecutor(max_workers=1, thread_name_prefix='bag_part_closer')
         self._closing: list[Future] = []
-        self.counts: dict[str, int] = {}
+        #: Messages per topic in the parts already ended.
+        self._ended_counts: dict[str, int] = {}
         self.closed = False
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages written per topic (stored names), in all parts."""
+        counts = dict(self._ended_counts)
+        if self._part is not None:
+            for topic, count in self._part.counts.items():
+                counts[topic] = counts.get(topic, 0) + count
+        return counts
 
     def open(self) -> SplitBagWriter:
         self._part = self._open_part(0)
-        self.counts = {topic: 0 for topic in self._part.counts}
         self._part_start = None
         self._open_spare()
         return self
@@ -102,6 +111,8 @@ class SplitBagWriter:
 
     def _end_part(self) -> None:
         part, self._part = self._part, None
+        for topic, count in part.counts.items():  # final: the part takes no more writes
+            self._ended_counts[topic] = self._ended_counts.get(topic, 0) + count
         self._closing.append(self._closer.submit(self._finish_part, part, self._parts))
         self._parts += 1
 
@@ -151,7 +162,6 @@ class SplitBagWriter:
             self._begin_part()
             self._part_start = timestamp_ns
         self._part.write(topic, timestamp_ns, data)
-        self.counts[self._part.stored_names[topic]] += 1
 
     def close(self) -> None:
         """Close the open file and write metadata.yaml for all of them; safe to call twice."""

@@ -172,9 +172,16 @@ class SwingBagWriter:
         if namespace.strip('/'):
             self._writer.set_custom_data('namespace', '/' + namespace.strip('/'))
         self._connections: dict = {}
-        self.counts: dict[str, int] = {name: 0 for name in self.stored_names.values()}
         self.closed = False
         self._opened = False
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages written per topic, by stored name (rosbags' own count of each
+        connection: a write counts once)."""
+        written, connections = self._writer.counts, self._connections
+        return {stored: written[connections[name].id] if name in connections else 0
+                for name, stored in self.stored_names.items()}
 
     def open(self) -> SwingBagWriter:
         try:
@@ -214,7 +221,6 @@ class SwingBagWriter:
         """Write one message's CDR bytes, logged at ``timestamp_ns``; ``topic`` is its name in
         ``topics`` (the namespace is added)."""
         self._writer.write(self._connections[topic], int(timestamp_ns), data)
-        self.counts[self.stored_names[topic]] += 1
 
     def close(self) -> None:
         """Finish the bag (metadata.yaml, MCAP summary); safe to call twice."""

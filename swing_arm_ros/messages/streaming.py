@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict, deque
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -28,8 +27,7 @@ class InvalidSample(ValueError):
     """An input message that cannot be used; ``str`` says why in a few words."""
 
 
-@dataclass(frozen=True)
-class JointSample:
+class JointSample(NamedTuple):
     """One sample of q1..q6 (rad) with its derivatives; unknown derivatives are NaN."""
 
     stamp_ns: int
@@ -104,10 +102,11 @@ def decode_joint_sample(topic: str, to_sample, data: bytes) -> JointSample:
     fast = cdr.read_joint_values(topic, data)
     if fast is not None:
         stamp, q, qd, qdd = fast
-        if _all_finite(q) and _all_finite(qd) and (qdd is None or _all_finite(qdd)):
-            return JointSample(stamp_ns=stamp, positions=np.array(q), velocities=np.array(qd),
-                               accelerations=np.full(6, np.nan) if qdd is None
-                               else np.array(qdd))
+        values = q + qd if qdd is None else q + qd + qdd
+        if _all_finite(values):
+            every = np.array(values)  # one array; the sample's three are views of it
+            return JointSample(stamp, every[:6], every[6:12],
+                               np.full(6, np.nan) if qdd is None else every[12:])
     try:
         message = cdr.decode(topic, data)
     except Exception as exc:  # noqa: BLE001 - bytes from a foreign or hostile publisher

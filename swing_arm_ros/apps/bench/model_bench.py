@@ -268,7 +268,7 @@ def model_benchmark(sizes: Sequence[int], *, log: Callable[[str], None]) -> dict
 
 def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
     """The per-sample work (N = 1) each node does besides rclpy: decode, model, encode, record."""
-    from ...bag.writer import SwingBagWriter
+    from ...bag.split import SplitBagWriter
     from ...defaults import default_swing_path
     from ...messages import cdr, topics
     from ...messages.markers import MarkerStyle, arm_markers
@@ -371,9 +371,13 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
         join.add(1, key, points)
     part('stamp_join_pair', join_pair)
     with tempfile.TemporaryDirectory(prefix='swing_arm_bench_') as tmp:
-        with SwingBagWriter(Path(tmp) / 'bag') as bag:
+        # metrics_node's recorder: a split bag (one stamp here, so no split in the calls)
+        bag = SplitBagWriter(Path(tmp) / 'bag', split_seconds=1.0).open()
+        try:
             part('bag_write', lambda: bag.write(topics.JOINT_STATES, stamp, js_bytes),
                  calls=20000)
+        finally:
+            bag.close()
         split_stalls = _split_bag_stalls(Path(tmp) / 'split', js_bytes)
     del metrics_bytes
     nodes = {
