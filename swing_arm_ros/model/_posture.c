@@ -131,21 +131,6 @@ read_six(PyObject *obj, double out[JOINTS], const char *name)
     return 0;
 }
 
-static int
-read_posture(PyObject *const *args, Py_ssize_t nargs, const char *function, Constants *c,
-             double q[JOINTS], double qd[JOINTS], double qdd[JOINTS])
-{
-    if (nargs != 4) {
-        PyErr_Format(PyExc_TypeError, "%s() takes 4 arguments (constants, positions, "
-                     "velocities, accelerations), got %zd", function, nargs);
-        return -1;
-    }
-    if (load_constants(args[0], c) || read_six(args[1], q, "positions")
-        || read_six(args[2], qd, "velocities") || read_six(args[3], qdd, "accelerations"))
-        return -1;
-    return 0;
-}
-
 static void
 chain(const Constants *c, const double q[JOINTS], const double qd[JOINTS],
       const double qdd[JOINTS], Chain *out)
@@ -239,6 +224,24 @@ chain(const Constants *c, const double q[JOINTS], const double qd[JOINTS],
     }
 }
 
+/* The arguments (constants, positions, velocities, accelerations) of kinematics() and
+ * dynamics(), read, and their chain computed. */
+static int
+posture_chain(PyObject *const *args, Py_ssize_t nargs, const char *function, Constants *c,
+              Chain *ch, double q[JOINTS], double qd[JOINTS], double qdd[JOINTS])
+{
+    if (nargs != 4) {
+        PyErr_Format(PyExc_TypeError, "%s() takes 4 arguments (constants, positions, "
+                     "velocities, accelerations), got %zd", function, nargs);
+        return -1;
+    }
+    if (load_constants(args[0], c) || read_six(args[1], q, "positions")
+        || read_six(args[2], qd, "velocities") || read_six(args[3], qdd, "accelerations"))
+        return -1;
+    chain(c, q, qd, qdd, ch);
+    return 0;
+}
+
 /* The unit quaternion (x, y, z, w), w >= 0, of the rotation whose columns are a frame's
  * axes (x0 x1 x2 y0 y1 y2 z0 z1 z2). */
 static void
@@ -294,11 +297,10 @@ kinematics(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)module;
     Constants c;
-    double q[JOINTS], qd[JOINTS], qdd[JOINTS];
-    if (read_posture(args, nargs, "kinematics", &c, q, qd, qdd))
-        return NULL;
     Chain ch;
-    chain(&c, q, qd, qdd, &ch);
+    double q[JOINTS], qd[JOINTS], qdd[JOINTS];
+    if (posture_chain(args, nargs, "kinematics", &c, &ch, q, qd, qdd))
+        return NULL;
     double points[3 * POINTS], quats[4 * POINTS], motion[6], poses[7 * POINTS];
     for (int i = 0; i < POINTS; i++) {
         const double *o = ch.origin[(int)c.origin_frames[i]];
@@ -419,11 +421,10 @@ dynamics(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)module;
     Constants c;
-    double q[JOINTS], qd[JOINTS], qdd[JOINTS];
-    if (read_posture(args, nargs, "dynamics", &c, q, qd, qdd))
-        return NULL;
     Chain ch;
-    chain(&c, q, qd, qdd, &ch);
+    double q[JOINTS], qd[JOINTS], qdd[JOINTS];
+    if (posture_chain(args, nargs, "dynamics", &c, &ch, q, qd, qdd))
+        return NULL;
     double torques[JOINTS], sh[6], kinetic, potential;
     rnea(&c, &ch, torques, sh, &kinetic, &potential);
     PyObject *tau = float_list(torques, JOINTS);
