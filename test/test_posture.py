@@ -49,9 +49,18 @@ def path(request, monkeypatch):
     return request.param
 
 
-def test_the_compiled_kernel_is_built():
-    # setup.py builds it (optional, for a machine without a C compiler); here it must be.
-    assert posture.COMPILED, 'swing_arm_ros.model._posture is not built: pip install -e .'
+@pytest.fixture
+def kernel():
+    """The compiled kernel. setup.py builds it optionally (a machine without a C compiler
+    still installs the package, on the Python float path); for the suite it must be there."""
+    if not posture.COMPILED:
+        pytest.fail('swing_arm_ros.model._posture is not built (a C compiler and the Python '
+                    'headers are needed): pip install --no-build-isolation -e .')
+    return posture._posture
+
+
+def test_the_compiled_kernel_is_built(kernel):
+    assert kernel.__name__ == 'swing_arm_ros.model._posture'
 
 
 @pytest.mark.parametrize('arm', ARMS)
@@ -148,8 +157,7 @@ def _bits(values) -> bytes:
 
 
 @pytest.mark.parametrize('arm', ARMS)
-def test_the_kernel_gives_the_bits_of_the_python_floats(arm):
-    assert posture.COMPILED
+def test_the_kernel_gives_the_bits_of_the_python_floats(arm, kernel):
     count = 2000
     q = RNG.uniform(-3 * np.pi, 3 * np.pi, (count, 6))
     qd, qdd = RNG.uniform(-40, 40, (count, 6)), RNG.uniform(-2000, 2000, (count, 6))
@@ -184,8 +192,7 @@ def test_the_kernel_gives_the_bits_of_the_python_floats(arm):
 
 
 @pytest.mark.parametrize('arm', ARMS)
-def test_the_kernels_joint_transforms_are_the_bits_of_the_python_floats(arm):
-    assert posture.COMPILED
+def test_the_kernels_joint_transforms_are_the_bits_of_the_python_floats(arm, kernel):
     q = RNG.uniform(-3 * np.pi, 3 * np.pi, (2000, 6))
     q[:20] = np.round(q[:20] / (np.pi / 2)) * (np.pi / 2)
     for row in q:
@@ -197,7 +204,7 @@ def test_the_kernels_joint_transforms_are_the_bits_of_the_python_floats(arm):
             assert _bits(got) == _bits(want)
 
 
-def test_the_kernel_takes_lists_tuples_and_float64_arrays_of_six():
+def test_the_kernel_takes_lists_tuples_and_float64_arrays_of_six(kernel):
     arm = ArmModel()
     q = [0.1, -0.2, 0.3, 0.4, -0.5, 0.6]
     expected = kinematics.posture_kinematics(q, q, q, arm)
@@ -217,13 +224,13 @@ def test_the_kernel_takes_lists_tuples_and_float64_arrays_of_six():
     ('abcdef', TypeError, 'positions: expected six floats, got str'),
     ([0.0] * 5 + ['x'], TypeError, 'must be real number, not str'),
 ])
-def test_the_kernel_refuses_what_is_not_six_floats_in_one_line(value, error, message):
+def test_the_kernel_refuses_what_is_not_six_floats_in_one_line(value, error, message, kernel):
     with pytest.raises(error, match=re.escape(message)):
         posture.posture_kinematics(value, [0.0] * 6, [0.0] * 6, ArmModel())
 
 
-def test_the_kernel_refuses_constants_it_was_not_built_for():
-    from swing_arm_ros.model import _posture
+def test_the_kernel_refuses_constants_it_was_not_built_for(kernel):
+    _posture = kernel
     with pytest.raises(TypeError, match='arm constants: expected'):
         _posture.kinematics(b'12', [0.0] * 6, [0.0] * 6, [0.0] * 6)
     bad = bytearray(posture.kernel_constants(ArmModel()))
