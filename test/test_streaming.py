@@ -33,3 +33,33 @@ def test_stamp_guard_tells_repeated_from_went_back():
     guard = StampGuard()
     assert [guard.check(s) for s in (5, 6, 6, 3, 4)] == [
         None, None, StampGuard.REPEATED, StampGuard.WENT_BACK, None]
+
+
+def test_warming_up_changes_no_state_and_no_output():
+    """A node warms its steps up before the first sample (templates, the arm's constants);
+    the warm-up must leave the steps as they were: the same bytes for every later sample,
+    markers on the same samples, the same eq. 9 references."""
+    import numpy as np
+
+    from swing_arm_ros.messages import topics
+    from swing_arm_ros.messages.streaming import (JointSample, KinematicsStep, MetricsStep,
+                                                  sample_from_trajectory, warm_up)
+    from swing_arm_ros.messages.transforms import RobotFrames
+    from swing_arm_ros.model.arm_model import ArmModel
+
+    arm = ArmModel(upper_arm_length=0.29)
+    rng = np.random.default_rng(7)
+    samples = [JointSample(1_000 + i, *rng.uniform(-2, 2, (3, 6))) for i in range(25)]
+    points = rng.uniform(-1, 1, (25, 4, 3))
+    cold_kin, warm_kin = KinematicsStep(arm), KinematicsStep(arm)
+    cold_met, warm_met = MetricsStep(arm), MetricsStep(arm)
+    frames = RobotFrames(arm)
+    cold_kin(samples[0])
+    warm_kin(samples[0])
+    warm_up(warm_kin, frames, topics.JOINT_TRAJECTORY, sample_from_trajectory)
+    warm_met.warm_up()
+    assert warm_kin.samples == 1 and len(warm_kin._trail) == 1
+    assert warm_met.start_heights is None and warm_met.previous_heights is None
+    for i, sample in enumerate(samples[1:], start=1):
+        assert warm_kin(sample) == cold_kin(sample)
+        assert warm_met(sample, points[i]) == cold_met(sample, points[i])

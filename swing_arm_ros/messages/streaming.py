@@ -138,6 +138,36 @@ def decode_pose_points(data: bytes) -> tuple[int, np.ndarray]:
     return stamp, points
 
 
+def neutral_sample(arm: ArmModel, stamp_ns: int = 0) -> JointSample:
+    """The arm at its neutral posture, at rest: the sample the steps warm up on."""
+    zeros = np.zeros(6)
+    return JointSample(stamp_ns, np.array(arm.neutral_posture_rad, dtype=float), zeros, zeros)
+
+
+def warm_up_decoding(topic: str, to_sample, arm: ArmModel) -> None:
+    """Decode once each of our own layouts of joint ``topic`` (with and without effort) and
+    of /arm/poses, so that a node's first real message does not build their templates
+    (tens of ms, which the first samples of a swing would otherwise wait for)."""
+    sample = neutral_sample(arm)
+    q, qd, qdd = sample.positions, sample.velocities, sample.accelerations
+    for effort in (qd, None):
+        data = (cdr.joint_trajectory(0, 0.0, q, qd, qdd, effort=effort)
+                if topic == topics.JOINT_TRAJECTORY else cdr.joint_state(0, q, qd, effort=effort))
+        decode_joint_sample(topic, to_sample, data)
+    decode_pose_points(cdr.pose_array_values(0, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0] * 4))
+
+
+def warm_up(step, frames, topic: str, to_sample) -> None:
+    """A node's warm-up before its first sample: its step's (:meth:`KinematicsStep.warm_up`,
+    :meth:`MetricsStep.warm_up`), its frames' (:meth:`~.transforms.RobotFrames.warm_up`) and
+    decoding joint ``topic`` (:func:`warm_up_decoding`). Without it the first samples of a
+    swing wait for the templates and the arm's constants: 65 ms in kinematics_node and 45 ms
+    in metrics_node on the first sample of a ``make demo`` before it was added."""
+    step.warm_up()
+    frames.warm_up()
+    warm_up_decoding(topic, to_sample, step.arm)
+
+
 #: The joint-sample inputs a node can read: topic and how its message becomes a JointSample.
 JOINT_INPUTS = {
     'joint_trajectory': (topics.JOINT_TRAJECTORY, sample_from_trajectory),
@@ -228,6 +258,16 @@ class KinematicsStep:
         self.style = style
         self._trail = deque(self._trail, maxlen=style.trail_length)
 
+    def warm_up(self) -> None:
+        """One step on the neutral posture, markers included, forgotten afterwards: it
+        builds the arm's constants and the messages' templates before the first sample."""
+        samples, trail = self.samples, self._trail.copy()
+        self.samples = 0
+        try:
+            self(neutral_sample(self.arm))
+        finally:
+            self.samples, self._trail = samples, trail
+
     def __call__(self, sample: JointSample) -> tuple[bytes, bytes, bytes | None]:
         """(poses, point motion, markers or None) of one sample."""
         accelerations = sample.accelerations.tolist()
@@ -271,6 +311,15 @@ class MetricsStep:
     def restart(self) -> None:
         """Forget the eq. 9 references: the next sample starts a new swing."""
         self.start_heights = self.previous_heights = None
+
+    def warm_up(self) -> None:
+        """One step on the neutral posture, forgotten afterwards (see
+        :meth:`KinematicsStep.warm_up`)."""
+        references = self.start_heights, self.previous_heights
+        try:
+            self(neutral_sample(self.arm), np.zeros((4, 3)))
+        finally:
+            self.start_heights, self.previous_heights = references
 
     def __call__(self, sample: JointSample, points: np.ndarray) -> bytes:
         points = np.asarray(points, dtype=float).ravel().tolist()

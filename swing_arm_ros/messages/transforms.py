@@ -99,6 +99,12 @@ class RobotFrames:
         return _tf_template(parents, children).fill(divmod(int(stamp_ns), 1_000_000_000),
                                                     *values)
 
+    def warm_up(self) -> None:
+        """/tf_static and one /tf at the neutral posture, discarded: the templates and the
+        arm's constants are built before a node's first sample."""
+        self.static(0)
+        self.sample(0, np.array(self.arm.neutral_posture_rad, dtype=float))
+
     def samples(self, stamps_ns: Any, positions: np.ndarray) -> list[bytes]:
         """/tf of N samples at once (positions (N, 6))."""
         frames = joint_transforms(positions, self.arm)

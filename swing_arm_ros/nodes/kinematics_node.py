@@ -26,7 +26,8 @@ from rclpy.parameter import Parameter
 
 from ..messages import topics
 from ..messages.markers import MarkerStyle
-from ..messages.streaming import InvalidSample, KinematicsStep, StampGuard, decode_joint_sample
+from ..messages.streaming import (InvalidSample, KinematicsStep, StampGuard, decode_joint_sample,
+                                  warm_up)
 from ..messages.transforms import RobotFrames
 from ..model.urdf import urdf_xml
 from .parameters import ParameterSpec
@@ -82,6 +83,7 @@ class KinematicsNode:
                            for t in (topics.POSES, topics.POINT_MOTION, topics.MARKERS,
                                      topics.ROBOT_DESCRIPTION)}
         self.frames = RobotFrames(self.step.arm)
+        warm_up(self.step, self.frames, self.input_topic, self._to_sample)
         self._declare_robot_description()
         self._tf_publishers(PUBLISH_TF_PARAMETER.declare(node))
         #: Each publisher's resolved name (rclpy's ``topic_name`` asks rcl on every read).
@@ -161,6 +163,7 @@ class KinematicsNode:
 
     def _arm_changed(self, arm) -> None:
         self.step.arm = self.frames.arm = arm
+        warm_up(self.step, self.frames, self.input_topic, self._to_sample)
         self._describing = True
         try:
             self.node.set_parameters([Parameter('robot_description', value=urdf_xml(arm))])

@@ -30,7 +30,7 @@ from ..bag.writer import check_bag_path, timestamped_bag_path
 from ..errors import BagError, SwingArmError
 from ..messages import cdr, topics
 from ..messages.streaming import (InvalidSample, LatenessStats, MetricsStep, StampGuard, StampJoin,
-                                  decode_joint_sample, decode_pose_points)
+                                  decode_joint_sample, decode_pose_points, warm_up)
 from ..messages.topics import namespaced
 from ..messages.transforms import RobotFrames
 from .parameters import ParameterSpec, declare_parameters
@@ -93,6 +93,7 @@ class MetricsNode:
         self.namespace = '' if node.get_namespace() == '/' else node.get_namespace()
         self.step = MetricsStep(ArmParameters(node, on_change=self._arm_changed).arm)
         self.frames = RobotFrames(self.step.arm)
+        warm_up(self.step, self.frames, self.input_topic, self._to_sample)
         self.written = {topic: 0 for topic in RECORDER_WRITTEN}
         self._static_due = True
         self.join = StampJoin()
@@ -128,6 +129,7 @@ class MetricsNode:
 
     def _arm_changed(self, arm) -> None:
         self.step.arm = self.frames.arm = arm
+        warm_up(self.step, self.frames, self.input_topic, self._to_sample)
         self._static_due = True
 
     def _write_frames(self, sample) -> None:
