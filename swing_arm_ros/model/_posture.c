@@ -2,11 +2,12 @@
  *
  * The same equations as the Python float path, in the same order of operations, so the same
  * bits (tested; built with -ffp-contract=off, so no fused multiply-adds):
- *   chain()       kinematics._chain_one: the DH chain of Table 1 (eqs. 1-4) with the
+ *   chain()       kinematics._chain: the DH chain of Table 1 (eqs. 1-4) with the
  *                 rigid-body recursion for the frames' motion;
  *   quaternion()  quaternions._quaternion_scalar (Shepperd's method);
  *   kinematics()  kinematics.posture_kinematics: joint points, orientations, point motion;
- *   dynamics()    dynamics.posture_dynamics: the recursive Newton-Euler inverse dynamics;
+ *   dynamics()    dynamics.posture_dynamics (its _recursion): the recursive Newton-Euler
+ *                 inverse dynamics;
  *   metrics()     metrics.posture_metrics with the dynamics: eqs. 7-10 and the costs after;
  *   joint_transforms()  robot.posture_joint_transforms: the revolute joints' /tf.
  *

@@ -97,85 +97,30 @@ class PostureDynamics(NamedTuple):
 
 def posture_dynamics(positions, velocities, accelerations, arm: ArmModel) -> PostureDynamics:
     """:func:`inverse_dynamics` of one sample (q, dq/dt, d2q/dt2 of six joints) on Python
-    floats: the same recursion with its vector helpers written out (the live nodes' N = 1;
-    tested against the vectorized path to 1e-12)."""
+    floats: the same recursion as the batch (the live nodes' N = 1 where the compiled kernel
+    is not built, :mod:`.posture`; tested against the vectorized path to 1e-12)."""
     frames, _, _ = chain_frames(positions, arm, velocities=velocities,
                                 accelerations=accelerations)
-    axes, origins = frames.axes, frames.origins
-    gravity, masses, centres, inertias = link_constants(arm)
-    forces, moments, com_world = {}, {}, {}
-    kinetic = potential = 0.0
-    for link, frame in enumerate(LINK_FRAMES):
-        (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = axes[frame]
-        mass, inertia = masses[link], inertias[link]
-        c0, c1, c2 = centres[link]
-        r0 = c0 * x0 + c1 * y0 + c2 * z0  # from the frame origin to the centre of mass
-        r1 = c0 * x1 + c1 * y1 + c2 * z1
-        r2 = c0 * x2 + c1 * y2 + c2 * z2
-        o = origins[frame]
-        com_world[frame] = (o[0] + r0, o[1] + r1, o[2] + r2)
-        w0, w1, w2 = frames.angular_velocities[frame]
-        e0, e1, e2 = frames.angular_accelerations[frame]
-        u0, u1, u2 = w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0  # omega x r
-        a = frames.accelerations[frame]
-        ac0 = a[0] + (e1 * r2 - e2 * r1) + (w1 * u2 - w2 * u1)
-        ac1 = a[1] + (e2 * r0 - e0 * r2) + (w2 * u0 - w0 * u2)
-        ac2 = a[2] + (e0 * r1 - e1 * r0) + (w0 * u1 - w1 * u0)
-        forces[frame] = (mass * ac0, mass * ac1, mass * (ac2 + gravity))
-        l0, l1, l2 = (w0 * x0 + w1 * x1 + w2 * x2, w0 * y0 + w1 * y1 + w2 * y2,
-                      w0 * z0 + w1 * z1 + w2 * z2)  # omega in the link frame
-        m0, m1, m2 = (e0 * x0 + e1 * x1 + e2 * x2, e0 * y0 + e1 * y1 + e2 * y2,
-                      e0 * z0 + e1 * z1 + e2 * z2)  # its derivative in the link frame
-        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = inertia
-        h0 = i00 * l0 + i01 * l1 + i02 * l2
-        h1 = i10 * l0 + i11 * l1 + i12 * l2
-        h2 = i20 * l0 + i21 * l1 + i22 * l2
-        n0 = i00 * m0 + i01 * m1 + i02 * m2 + (l1 * h2 - l2 * h1)
-        n1 = i10 * m0 + i11 * m1 + i12 * m2 + (l2 * h0 - l0 * h2)
-        n2 = i20 * m0 + i21 * m1 + i22 * m2 + (l0 * h1 - l1 * h0)
-        moments[frame] = (n0 * x0 + n1 * y0 + n2 * z0, n0 * x1 + n1 * y1 + n2 * z1,
-                          n0 * x2 + n1 * y2 + n2 * z2)
-        v = frames.velocities[frame]
-        vc0, vc1, vc2 = v[0] + u0, v[1] + u1, v[2] + u2
-        kinetic += 0.5 * (mass * (vc0 * vc0 + vc1 * vc1 + vc2 * vc2)
-                          + (l0 * h0 + l1 * h1 + l2 * h2))
-        potential += mass * gravity * com_world[frame][2]
-    f0 = f1 = f2 = t0 = t1 = t2 = 0.0
-    torques = [0.0] * 6
-    for k in range(len(DH_TABLE), 0, -1):
-        inner = origins[k - 1]
-        if origins[k] is not inner:
-            d0, d1, d2 = (origins[k][0] - inner[0], origins[k][1] - inner[1],
-                          origins[k][2] - inner[2])
-            t0, t1, t2 = (t0 + (d1 * f2 - d2 * f1), t1 + (d2 * f0 - d0 * f2),
-                          t2 + (d0 * f1 - d1 * f0))
-        if k in forces:
-            c = com_world[k]
-            d0, d1, d2 = c[0] - inner[0], c[1] - inner[1], c[2] - inner[2]
-            g0, g1, g2 = forces[k]
-            n = moments[k]
-            f0, f1, f2 = f0 + g0, f1 + g1, f2 + g2
-            t0, t1, t2 = (t0 + n[0] + (d1 * g2 - d2 * g1), t1 + n[1] + (d2 * g0 - d0 * g2),
-                          t2 + n[2] + (d0 * g1 - d1 * g0))
-        joint = DH_TABLE[k - 1][0]
-        if joint is not None:
-            z = axes[k - 1][2]
-            torques[joint] = z[0] * t0 + z[1] * t1 + z[2] * t2
-    return PostureDynamics(torques, (f0, f1, f2), (t0, t1, t2), kinetic, potential)
+    torques, force, moment, kinetic, potential = _recursion(frames, arm)
+    return PostureDynamics(torques, force, moment, kinetic, potential)
 
 
 def _inverse_dynamics(positions: np.ndarray, velocities: np.ndarray,
                       accelerations: np.ndarray, arm: ArmModel) -> ArmDynamics:
     """:func:`inverse_dynamics` of one block."""
-    if positions.shape[0] == 1:
-        one = posture_dynamics(positions, velocities, accelerations, arm)
-        return ArmDynamics(torques=np.array([one.torques]),
-                           shoulder_force=np.array([one.shoulder_force]),
-                           shoulder_moment=np.array([one.shoulder_moment]),
-                           kinetic_energy=np.array([one.kinetic_energy]),
-                           potential_energy=np.array([one.potential_energy]))
     frames, n, scalar = chain_frames(positions, arm, velocities=velocities,
                                      accelerations=accelerations)
+    torques, force, moment, kinetic, potential = _recursion(frames, arm)
+    return ArmDynamics(torques=_stack(torques, n, scalar), shoulder_force=_stack(force, n, scalar),
+                       shoulder_moment=_stack(moment, n, scalar),
+                       kinetic_energy=_column(kinetic, n, scalar),
+                       potential_energy=_column(potential, n, scalar))
+
+
+def _recursion(frames, arm: ArmModel) -> tuple[list, tuple, tuple, object, object]:
+    """The Newton-Euler recursion of the module docstring over a chain's frames (components
+    floats or (N,) arrays): (torques per joint, shoulder force, shoulder moment, kinetic and
+    potential energy)."""
     axes, origins = frames.axes, frames.origins
     gravity, masses, centres, inertias = link_constants(arm)
     forces, moments, com_world = {}, {}, {}
@@ -211,10 +156,7 @@ def _inverse_dynamics(positions: np.ndarray, velocities: np.ndarray,
         joint = DH_TABLE[k - 1][0]
         if joint is not None:
             torques[joint] = dot(axes[k - 1][2], moment)
-    return ArmDynamics(torques=_stack(torques, n, scalar), shoulder_force=_stack(force, n, scalar),
-                       shoulder_moment=_stack(moment, n, scalar),
-                       kinetic_energy=_column(kinetic, n, scalar),
-                       potential_energy=_column(potential, n, scalar))
+    return torques, force, moment, kinetic, potential
 
 
 def link_constants(arm: ArmModel) -> tuple[float, tuple, tuple, tuple]:

@@ -247,75 +247,6 @@ def _chain(rows: tuple, cos_theta, sin_theta, qd, qdd, shoulder_height: float) -
                        omegas if with_vel else None, omega_dots if with_acc else None)
 
 
-def _chain_one(rows: tuple, cos_theta: list, sin_theta: list, qd: list | None,
-               qdd: list | None, shoulder_height: float) -> ChainFrames:
-    """:func:`_chain` of one posture on Python floats, its vector helpers written out as
-    local arithmetic (the same operations in the same order, so the same bits): the live
-    nodes' N = 1 without a function call per cross product."""
-    x0, x1, x2, y0, y1, y2, z0, z1, z2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-    p0, p1, p2 = 0.0, 0.0, shoulder_height
-    w0 = w1 = w2 = e0 = e1 = e2 = v0 = v1 = v2 = a0 = a1 = a2 = 0.0
-    with_vel, with_acc = qd is not None, qdd is not None
-    zero = (0.0, 0.0, 0.0)
-    axes, origins = [((x0, x1, x2), (y0, y1, y2), (z0, z1, z2))], [(p0, p1, p2)]
-    vels, accs, omegas, omega_dots = [zero], [zero], [zero], [zero]
-    origin, velocity, acceleration = origins[0], zero, zero
-    k = 0
-    for joint, _, constant, d, a, (ca, sa) in rows:
-        if joint is None:
-            ct, st = constant
-        else:
-            ct, st = cos_theta[k], sin_theta[k]
-            k += 1
-        n0, n1, n2 = ct * x0 + st * y0, ct * x1 + st * y1, ct * x2 + st * y2
-        r0, r1, r2 = ct * y0 - st * x0, ct * y1 - st * x1, ct * y2 - st * x2
-        if joint is not None and with_vel:
-            rate = qd[joint]
-            u0, u1, u2 = w0, w1, w2
-            w0, w1, w2 = w0 + rate * z0, w1 + rate * z1, w2 + rate * z2
-            if with_acc:
-                dd = qdd[joint]
-                e0 = (e0 + dd * z0) + rate * (u1 * z2 - u2 * z1)
-                e1 = (e1 + dd * z1) + rate * (u2 * z0 - u0 * z2)
-                e2 = (e2 + dd * z2) + rate * (u0 * z1 - u1 * z0)
-        if a or d:
-            if not d:
-                s0, s1, s2 = a * n0, a * n1, a * n2
-            elif not a:
-                s0, s1, s2 = d * z0, d * z1, d * z2
-            else:
-                s0, s1, s2 = a * n0 + d * z0, a * n1 + d * z1, a * n2 + d * z2
-            p0, p1, p2 = p0 + s0, p1 + s1, p2 + s2
-            origin = (p0, p1, p2)
-            if with_vel:
-                c0, c1, c2 = w1 * s2 - w2 * s1, w2 * s0 - w0 * s2, w0 * s1 - w1 * s0
-                v0, v1, v2 = v0 + c0, v1 + c1, v2 + c2
-                velocity = (v0, v1, v2)
-                if with_acc:
-                    a0 = (a0 + (e1 * s2 - e2 * s1)) + (w1 * c2 - w2 * c1)
-                    a1 = (a1 + (e2 * s0 - e0 * s2)) + (w2 * c0 - w0 * c2)
-                    a2 = (a2 + (e0 * s1 - e1 * s0)) + (w0 * c1 - w1 * c0)
-                    acceleration = (a0, a1, a2)
-        if sa == 0.0 and ca == 1.0:
-            y0, y1, y2 = r0, r1, r2
-        elif ca == 0.0 and sa == 1.0:
-            y0, y1, y2, z0, z1, z2 = z0, z1, z2, -r0, -r1, -r2
-        elif ca == 0.0 and sa == -1.0:
-            y0, y1, y2, z0, z1, z2 = -z0, -z1, -z2, r0, r1, r2
-        else:
-            y0, y1, y2, z0, z1, z2 = (ca * r0 + sa * z0, ca * r1 + sa * z1, ca * r2 + sa * z2,
-                                      ca * z0 - sa * r0, ca * z1 - sa * r1, ca * z2 - sa * r2)
-        x0, x1, x2 = n0, n1, n2
-        axes.append(((x0, x1, x2), (y0, y1, y2), (z0, z1, z2)))
-        origins.append(origin)  # the previous frame's own tuple if the row did not move it
-        vels.append(velocity)
-        accs.append(acceleration)
-        omegas.append((w0, w1, w2))
-        omega_dots.append((e0, e1, e2))
-    return ChainFrames(axes, origins, vels if with_vel else None, accs if with_acc else None,
-                       omegas if with_vel else None, omega_dots if with_acc else None)
-
-
 #: Frames whose origins are the joint points (shoulder, elbow, wrist, racket centre).
 ORIGIN_FRAMES = (0, 3, 5, 7)
 
@@ -370,8 +301,7 @@ def chain_frames(positions: np.ndarray, arm: ArmModel, *,
             qd = np.ascontiguousarray(_as_batch(velocities).T)
             if accelerations is not None:
                 qdd = np.ascontiguousarray(_as_batch(accelerations).T)
-    chain = _chain_one if scalar else _chain
-    frames = chain(rows, cos_theta, sin_theta, qd, qdd, shoulder_height)
+    frames = _chain(rows, cos_theta, sin_theta, qd, qdd, shoulder_height)
     return frames, n, scalar
 
 
