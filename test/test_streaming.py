@@ -1,9 +1,12 @@
 """The per-sample steps' stream helpers, without ROS: the stamp join and its capacity, the
-stamp guard."""
+stamp guard, the lateness statistics."""
 
 from __future__ import annotations
 
-from swing_arm_ros.messages.streaming import StampGuard, StampJoin
+import subprocess
+import sys
+
+from swing_arm_ros.messages.streaming import LatenessStats, StampGuard, StampJoin
 
 
 def test_stamp_join_pairs_by_stamp_and_drops_what_can_no_longer_pair():
@@ -63,3 +66,32 @@ def test_warming_up_changes_no_state_and_no_output():
     for i, sample in enumerate(samples[1:], start=1):
         assert warm_kin(sample) == cold_kin(sample)
         assert warm_met(sample, points[i]) == cold_met(sample, points[i])
+
+
+def test_lateness_stats_summarize_in_ms_over_a_window_and_the_whole_run():
+    stats = LatenessStats(window=100)
+    assert stats.summary_ms() == {'count': 0, 'p50_ms': None, 'p99_ms': None, 'max_ms': None}
+    for ms in range(1, 101):  # 1..100 ms
+        stats.add(ms * 1_000_000)
+    # linear interpolation between order statistics: p50 of 1..100 is 50.5, p99 is 99.01
+    assert stats.summary_ms() == {'count': 100, 'p50_ms': 50.5, 'p99_ms': 99.01, 'max_ms': 100.0}
+    for _ in range(100):  # a window of 2 ms each: the percentiles forget, max and count do not
+        stats.add(2_000_000)
+    assert stats.summary_ms() == {'count': 200, 'p50_ms': 2.0, 'p99_ms': 2.0, 'max_ms': 100.0}
+
+
+def test_a_lateness_report_imports_nothing():
+    """numpy's first percentile imports numpy.ma (some 12 ms); a live node's first report
+    after the swing started must not pay that with samples waiting (it held up 10-20 samples
+    at 1 kHz), so the statistics do it when they are made."""
+    code = (
+        'import sys\n'
+        'from swing_arm_ros.messages.streaming import LatenessStats\n'
+        'stats = LatenessStats()\n'
+        'stats.add(1_500_000)\n'
+        'before = set(sys.modules)\n'
+        'stats.summary_ms()\n'
+        'print(sorted(set(sys.modules) - before))\n')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == '[]'

@@ -395,6 +395,9 @@ class LatenessStats:
 
     def __init__(self, window: int = 100_000) -> None:
         self._values = np.zeros(window, dtype=np.int64)
+        # numpy's first percentile imports numpy.ma (about 12 ms): here, not in a live node's
+        # first report after the swing started, where it held up 10-20 samples at 1 kHz.
+        np.percentile(self._values[:1], [50, 99])
         self._next = 0
         self.count = 0
         self.max_ns: int | None = None
