@@ -1,5 +1,5 @@
-"""The bag writer's cheaper per-message write (bag/mcap_storage.py) writes what rosbags writes,
-byte for byte, and refuses what rosbags refuses."""
+"""The bag writer's cheaper per-message write and metadata (bag/mcap_storage.py) write what
+rosbags writes, byte for byte, and refuse what rosbags refuses."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StorageP
 from rosbags.rosbag2.errors import WriterError
 
 from swing_arm_ros.bag.mcap_storage import BagWriter
+from swing_arm_ros.bag.writer import offered_qos
 from swing_arm_ros.messages import topics
 from swing_arm_ros.messages.cdr import TYPESTORE
 
@@ -30,9 +31,15 @@ def _write_bag(writer_class: type[Writer], path, storage: StoragePlugin,
     writer = writer_class(path, version=9, storage_plugin=storage)
     if compression != CompressionMode.NONE:
         writer.set_compression(compression, CompressionFormat.ZSTD)
+    # what the metadata holds beyond counts and times: QoS profiles, custom data, one value
+    # past 80 columns, characters outside ASCII
+    writer.set_custom_data('recorded_by', 'swing_arm_ros (test)')
+    writer.set_custom_data('note', ' '.join(['a long custom value'] * 8) + ' (Zürich, 5 µs)')
     written = []
     with writer:
-        connections = [writer.add_connection(name, _type(name), typestore=TYPESTORE)
+        connections = [writer.add_connection(name, _type(name), typestore=TYPESTORE,
+                                             offered_qos_profiles=[offered_qos(
+                                                 topics.TOPIC_BY_NAME[name])])
                        for name in _TOPICS]
         connections.append(writer.add_connection('/other/joint_states',
                                                  _type(topics.JOINT_STATES),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import pytest
 import yaml
 from rosbags.rosbag2 import Reader
@@ -50,6 +52,25 @@ def test_recover_indexes_the_closed_files_of_a_killed_writer(tmp_path):
         recover_bag(path)
     with pytest.raises(BagError, match='no such bag directory'):
         recover_bag(tmp_path / 'absent')
+
+
+def test_the_next_file_opens_half_a_split_later_or_when_needed(tmp_path):
+    """A live split's closing and the next file's opening each hold the GIL for some ms:
+    the opening waits half a split, so that they do not add up into one stall; a writer
+    that needs the next file sooner (writes faster than real time) does not wait for it."""
+    path = tmp_path / 'bag'
+    writer = SplitBagWriter(path, split_seconds=2.0).open()
+    opened = time.monotonic()
+    while not (path / '.part_1').exists() and time.monotonic() - opened < 10.0:
+        time.sleep(0.01)
+    assert time.monotonic() - opened >= 0.99  # one second, half a split: not at once
+    assert (path / '.part_1').exists()
+    began = time.monotonic()
+    _write(writer, 0.0, 45)  # 4.4 s of messages, written at once: two splits
+    writer.close()
+    assert time.monotonic() - began < 0.95  # neither split waited a second for its file
+    info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert [f['message_count'] for f in info['files']] == [20, 20, 5]
 
 
 def test_single_file_when_not_split(tmp_path):

@@ -14,9 +14,14 @@ one and written by a thread of the storage's own, in order (zstd releases the GI
 compresses); ``close`` waits for them before it writes the summary, and a failed chunk
 write (a full disk) is raised by the next chunk's ``write`` or by ``close``.
 
-Everything else (schemas, channels, the summary, metadata.yaml) is rosbags' own code, and
-the file is byte for byte what rosbags writes (test_mcap_storage checks it). Both classes
-lean on rosbags' storage attributes, so requirements.txt pins rosbags; that test fails first
+rosbags' ``close`` writes the bag's metadata twice (metadata.yaml, and the copy the MCAP
+file keeps) through ruamel.yaml, whose Python representer takes some 5 ms for each of our
+recorder's: 10 ms of Python holding the GIL at every split of a live recording. Here the same
+text comes from PyYAML's libyaml dumper, 1.3 ms each.
+
+Everything else (schemas, channels, the summary) is rosbags' own code, and the file and
+metadata.yaml are byte for byte what rosbags writes (test_mcap_storage checks it). Both
+classes lean on rosbags' attributes, so requirements.txt pins rosbags; that test fails first
 if a new version moves them.
 """
 
@@ -29,10 +34,12 @@ from concurrent.futures import Future, ThreadPoolExecutor, wait
 from io import BytesIO
 from pathlib import Path
 
-from rosbags.interfaces import Connection
+import yaml
+from rosbags.interfaces import Connection, ConnectionExtRosbag2
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionMode
 from rosbags.rosbag2.errors import WriterError
+from rosbags.rosbag2.metadata import dump_qos_v8, dump_qos_v9
 from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 
 #: A message record's head: opcode 0x05, record length, channel id, sequence (0, as rosbags
@@ -41,6 +48,8 @@ _MESSAGE_HEAD = struct.Struct('<BQHIQQ')
 _HEAD_FIELDS = 2 + 4 + 8 + 8  # the record length counts what follows the length itself
 #: rosbags starts a new chunk when the open one grows past this (``McapWriter.write``).
 _CHUNK_BYTES = 2**20
+#: libyaml's dumper, when PyYAML was built with it (its wheels are).
+_DUMPER = getattr(yaml, 'CSafeDumper', None)
 
 
 #: A chunk record's head, before the compression's name: opcode 0x06, record length, message
@@ -168,3 +177,52 @@ class BagWriter(Writer):
             self.min_timestamp = timestamp
         if timestamp > self.max_timestamp:
             self.max_timestamp = timestamp
+
+    def close(self) -> None:
+        """rosbags' ``Writer.close`` (0.11.9): the storage's summary, then metadata.yaml, with
+        the metadata dumped by libyaml (the same text as rosbags' ruamel.yaml, a quarter of
+        the time). Whole-file compression, or a PyYAML without libyaml, is rosbags' own."""
+        if self.compression_mode == CompressionMode.FILE or _DUMPER is None or not self.storage:
+            super().close()
+            return
+        stored = self.compression_mode in {CompressionMode.NONE, CompressionMode.STORAGE}
+        name = self.storage.path.name
+        duration = max(0, self.max_timestamp - self.min_timestamp)
+        start = self.min_timestamp
+        count = sum(self.counts.values())
+        dump_qos = dump_qos_v9 if self.version >= 9 else dump_qos_v8
+        information = {
+            'version': self.version,
+            'storage_identifier': self.storage_plugin.name.lower(),
+            'relative_file_paths': [name],
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': count,
+            'topics_with_message_count': [
+                {'topic_metadata': {
+                    'name': x.topic,
+                    'type': x.msgtype,
+                    'serialization_format': x.ext.serialization_format,
+                    'offered_qos_profiles': dump_qos(x.ext.offered_qos_profiles),
+                    'type_description_hash': x.digest},
+                 'message_count': self.counts[x.id]}
+                for x in self.connections if isinstance(x.ext, ConnectionExtRosbag2)],
+            'compression_format': '' if stored else self.compression_format,
+            'compression_mode': '' if stored else self.compression_mode.name.lower(),
+            'files': [{'path': name, 'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration}, 'message_count': count}],
+            'custom_data': self.custom_data or None,
+            'ros_distro': 'rosbags',
+        }
+        text = _dump({'rosbag2_bagfile_information': information})
+        self.storage.close(self.version, _dump(information).strip())
+        self.storage = None
+        staged = self.metapath.with_suffix('.yaml.tmp')
+        staged.write_text(text, 'utf8')
+        staged.replace(self.metapath)
+
+
+def _dump(data: dict) -> str:
+    """YAML as rosbags' ruamel.yaml writes it (``typ='safe'``, block style): sorted keys,
+    sequences not indented, 80 columns, characters as they are."""
+    return yaml.dump(data, Dumper=_DUMPER, default_flow_style=False, allow_unicode=True)

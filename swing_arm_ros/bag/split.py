@@ -7,13 +7,15 @@ into a hidden ``.part_<n>`` directory; once closed its storage file moves to
 ``<bag>_<n>.<ext>`` and its metadata to ``.<bag>_<n>.metadata.yaml``. Closing the writer merges
 those into the bag's ``metadata.yaml``.
 
-Parts are opened and closed on one background thread: opening one takes some 25 ms (rosbags
-writes each topic's offered QoS as YAML, in pure Python) and closing one (index, summary,
-zstd) as long, which would otherwise stall the recording callback once a second. The next
-part is opened ahead, while the current one fills, so a split only swaps them. An error
-there (a full disk) is raised by the next ``write`` or by ``close``. That thread's work is
-Python and holds the GIL: a live recorder calls :func:`shorten_thread_switching` so that its
-callbacks do not wait the interpreter's default 5 ms for it each time.
+Parts are opened and closed on one background thread: opening one takes some 7 ms (rosbags
+writes each topic's offered QoS as YAML) and closing one (index, summary, metadata) some 5,
+which would otherwise stall the recording callback once a second. The next part is opened
+ahead, while the current one fills, so a split only swaps them; it is opened half a
+``split_seconds`` after the split (or at once when it is needed sooner), so that the closing
+and the opening do not add up into one longer stall. An error there (a full disk) is raised
+by the next ``write`` or by ``close``. That thread's work is Python and holds the GIL: a live
+recorder calls :func:`shorten_thread_switching` so that its callbacks do not wait the
+interpreter's default 5 ms for it each time.
 
 If the recorder is killed (SIGKILL, power loss), the bag has no metadata.yaml and the open
 part is lost (rosbags keeps it in memory until it closes). :func:`recover_bag` (``swing-arm
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import shutil
 import sys
+import threading
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -74,6 +77,8 @@ class SplitBagWriter:
         self._parts = 0
         #: The next part, being opened on the closer thread (split files only).
         self._spare: Future | None = None
+        #: Set when the spare is wanted now: its opening stops waiting for mid-part.
+        self._spare_wanted = threading.Event()
         self._closer = ThreadPoolExecutor(max_workers=1, thread_name_prefix='bag_part_closer')
         self._closing: list[Future] = []
         #: Messages per topic in the parts already ended.
@@ -100,11 +105,22 @@ class SplitBagWriter:
 
     def _open_spare(self) -> None:
         if self._split_ns:
-            self._spare = self._closer.submit(self._open_part, self._parts + 1)
+            self._spare_wanted.clear()  # the closer thread is past the last spare's opening
+            self._spare = self._closer.submit(self._open_spare_part, self._parts + 1)
+
+    def _open_spare_part(self, index: int) -> SwingBagWriter:
+        """Open a part half a split after it was asked for (on the closer thread, after the
+        closing of the part before), or as soon as it is wanted."""
+        self._spare_wanted.wait(self._split_ns * 0.5e-9)
+        return self._open_part(index)
+
+    def _want_spare(self) -> Future:
+        self._spare_wanted.set()
+        return self._spare
 
     def _begin_part(self) -> None:
-        """The spare becomes the open part (opened up to ``split_seconds`` ago)."""
-        spare, self._spare = self._spare, None
+        """The spare becomes the open part (opened up to half ``split_seconds`` ago)."""
+        spare, self._spare = self._want_spare(), None
         self._part = spare.result()
         self._part_start = None
         self._open_spare()
@@ -143,7 +159,7 @@ class SplitBagWriter:
         for future in list(self._closing):
             future.result()
         if self._spare is not None:
-            wait([self._spare])  # its error, if any, is the next split's
+            wait([self._want_spare()])  # its error, if any, is the next split's
         self._raise_closing_errors()
 
     def _raise_closing_errors(self) -> None:
@@ -171,7 +187,7 @@ class SplitBagWriter:
         if self._part is not None:
             self._end_part()
         if self._spare is not None:
-            spare, self._spare = self._spare, None
+            spare, self._spare = self._want_spare(), None
             self._closing.append(self._closer.submit(self._discard, spare))
         self._closer.shutdown(wait=True)
         self._raise_closing_errors()

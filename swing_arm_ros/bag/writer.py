@@ -97,6 +97,13 @@ def check_bag_path(path: Path | str) -> Path:
 
 
 @functools.cache
+def _definition(msgtype: str) -> tuple[str, str]:
+    """(message definition, RIHS01 hash) of a type, as rosbags makes them for a connection:
+    made once per process, not for every bag (a split recording opens one a second)."""
+    return TYPESTORE.generate_msgdef(msgtype, ros_version=2)[0], TYPESTORE.hash_rihs01(msgtype)
+
+
+@functools.cache
 def _recorded_by() -> str:
     """Who wrote the bag (kept: the package lookup costs some 2 ms, and a split bag opens a
     part every second)."""
@@ -193,8 +200,9 @@ class SwingBagWriter:
         self._opened = True
         self._set_distro_on_close()
         for spec in self._topics:
+            msgdef, rihs01 = _definition(spec.msgtype)
             self._connections[spec.name] = self._writer.add_connection(
-                self.stored_names[spec.name], spec.msgtype, typestore=TYPESTORE,
+                self.stored_names[spec.name], spec.msgtype, msgdef=msgdef, rihs01=rihs01,
                 offered_qos_profiles=[offered_qos(spec)])
         return self
 
