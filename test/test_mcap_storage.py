@@ -4,6 +4,7 @@ rosbags writes, byte for byte, and refuse what rosbags refuses."""
 from __future__ import annotations
 
 import random
+import re
 import threading
 
 import pytest
@@ -102,6 +103,34 @@ def test_unknown_connections_and_a_closed_bag_are_refused(tmp_path):
     assert writer.counts == {1: 1}
     with pytest.raises(WriterError, match='not opened'):
         BagWriter(tmp_path / 'never', version=9).write(ours, 4, b'')
+
+
+@pytest.mark.parametrize('version', [9, 8])
+def test_connections_are_refused_as_rosbags_refuses_them(tmp_path, version):
+    def refusals(writer_class, path):
+        errors = []
+        never = writer_class(path / 'never', version=version)
+        writer = writer_class(path / 'bag', version=version, storage_plugin=StoragePlugin.MCAP)
+        attempts = [
+            lambda: never.add_connection('/x', _type(topics.TF), typestore=TYPESTORE),
+            lambda: writer.add_connection('/x', _type(topics.TF)),  # no definition
+            lambda: writer.add_connection('/x', _type(topics.TF), typestore=TYPESTORE),
+        ]
+        with writer:
+            writer.add_connection('/x', _type(topics.TF), typestore=TYPESTORE)
+            for attempt in attempts:
+                with pytest.raises(WriterError) as error:
+                    attempt()
+                errors.append(str(error.value))
+        return errors
+
+    ours, theirs = refusals(BagWriter, tmp_path / 'ours'), refusals(Writer, tmp_path / 'theirs')
+    def same(errors):  # the connection's repr names its writer's class and address
+        return [re.sub(r'<[\w.]+ object at 0x[0-9a-f]+>', '<writer>', e) for e in errors]
+
+    assert same(ours) == same(theirs)
+    assert 'not opened' in ours[0] and 'message definition' in ours[1]
+    assert 'only be added once' in ours[2]
 
 
 def test_a_failed_chunk_write_is_raised_and_the_chunk_thread_ends(tmp_path):

@@ -14,10 +14,12 @@ one and written by a thread of the storage's own, in order (zstd releases the GI
 compresses); ``close`` waits for them before it writes the summary, and a failed chunk
 write (a full disk) is raised by the next chunk's ``write`` or by ``close``.
 
-rosbags' ``close`` writes the bag's metadata twice (metadata.yaml, and the copy the MCAP
-file keeps) through ruamel.yaml, whose Python representer takes some 5 ms for each of our
-recorder's: 10 ms of Python holding the GIL at every split of a live recording. Here the same
-text comes from PyYAML's libyaml dumper, 1.3 ms each.
+rosbags writes YAML through ruamel.yaml, whose Python representer is slow: each topic's
+offered QoS when it is added (0.4 ms each, 11 topics in our recorder) and, in ``close``, the
+bag's metadata twice (metadata.yaml, and the copy the MCAP file keeps; 5 ms each). A split
+recording opens and closes a file a second, so that was some 15 ms of Python holding the GIL
+every second of a live recording. Here the same text comes from PyYAML's libyaml dumper
+(0.1 and 1.3 ms).
 
 Everything else (schemas, channels, the summary) is rosbags' own code, and the file and
 metadata.yaml are byte for byte what rosbags writes (test_mcap_storage checks it). Both
@@ -33,9 +35,11 @@ from collections import defaultdict
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 from io import BytesIO
 from pathlib import Path
+from typing import Sequence
 
 import yaml
-from rosbags.interfaces import Connection, ConnectionExtRosbag2
+from rosbags.interfaces import (Connection, ConnectionExtRosbag2, MessageDefinition,
+                                MessageDefinitionFormat, Qos)
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionMode
 from rosbags.rosbag2.errors import WriterError
@@ -177,6 +181,47 @@ class BagWriter(Writer):
             self.min_timestamp = timestamp
         if timestamp > self.max_timestamp:
             self.max_timestamp = timestamp
+
+    def add_connection(self, topic: str, msgtype: str, *, typestore=None,
+                       msgdef: str | None = None, rihs01: str | None = None,
+                       serialization_format: str = 'cdr',
+                       offered_qos_profiles: Sequence[Qos] = ()) -> Connection:
+        """rosbags' ``Writer.add_connection`` (0.11.9), with version 9's offered QoS profiles
+        dumped by libyaml (the same text)."""
+        if self.version < 9 or _DUMPER is None:  # version 8's QoS are a string of its own
+            return super().add_connection(
+                topic, msgtype, typestore=typestore, msgdef=msgdef, rihs01=rihs01,
+                serialization_format=serialization_format,
+                offered_qos_profiles=offered_qos_profiles)
+        if not self.storage:
+            raise WriterError('Bag was not opened.')
+        if msgdef is None or rihs01 is None:
+            if not typestore:
+                raise WriterError('Cannot determine message definition. Use either the '
+                                  'typestore or msgdef+rihs01 arguments.')
+            msgdef, _ = typestore.generate_msgdef(msgtype, ros_version=2)
+            rihs01 = typestore.hash_rihs01(msgtype)
+        idl = msgdef.startswith('=' * 80 + '\nIDL: ')
+        connection = Connection(
+            id=len(self.connections) + 1, topic=topic, msgtype=msgtype,
+            msgdef=MessageDefinition(
+                MessageDefinitionFormat.IDL if idl else MessageDefinitionFormat.MSG, msgdef),
+            digest=rihs01, msgcount=0,
+            ext=ConnectionExtRosbag2(serialization_format=serialization_format,
+                                     offered_qos_profiles=list(offered_qos_profiles)),
+            owner=self)
+        for known in self.connections:
+            if (known.topic == connection.topic and known.msgtype == connection.msgtype
+                    and known.ext == connection.ext):
+                raise WriterError(f'Connection can only be added once: {connection!r}.')
+        if msgtype not in self.added_types:
+            self.storage.add_msgtype(connection)
+            self.added_types.add(msgtype)
+        self.storage.add_connection(connection,
+                                    _dump(dump_qos_v9(list(offered_qos_profiles))).strip())
+        self.connections.append(connection)
+        self.counts[connection.id] = 0
+        return connection
 
     def close(self) -> None:
         """rosbags' ``Writer.close`` (0.11.9): the storage's summary, then metadata.yaml, with
