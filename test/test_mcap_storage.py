@@ -124,10 +124,10 @@ def test_connections_are_refused_as_rosbags_refuses_them(tmp_path, version):
                 errors.append(str(error.value))
         return errors
 
-    ours, theirs = refusals(BagWriter, tmp_path / 'ours'), refusals(Writer, tmp_path / 'theirs')
     def same(errors):  # the connection's repr names its writer's class and address
         return [re.sub(r'<[\w.]+ object at 0x[0-9a-f]+>', '<writer>', e) for e in errors]
 
+    ours, theirs = refusals(BagWriter, tmp_path / 'ours'), refusals(Writer, tmp_path / 'theirs')
     assert same(ours) == same(theirs)
     assert 'not opened' in ours[0] and 'message definition' in ours[1]
     assert 'only be added once' in ours[2]
