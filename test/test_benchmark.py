@@ -159,3 +159,19 @@ def test_bench_command_end_to_end(tmp_path):
     for heading in ('**Model, offline**', '**Live**', '**swing-arm simulate**', '**Targets**'):
         assert heading in run.stdout
     assert results['table'] in run.stdout
+
+
+def test_a_ratio_to_a_chain_that_fell_behind_says_so():
+    def run(chain, held, hz, p50):
+        return {'chain': chain, 'executor': 'single', 'label': '1kHz', 'lost': 0, 'held': held,
+                'published_hz': hz, 'received_hz': hz, 'cpu_share_of_machine': 90.0,
+                'cpu_percent_total': 180.0, 'rss_mib': {},
+                'latency_ms': {'p50': p50, 'p99': 2 * p50, 'max': 3 * p50}}
+
+    results = {'live': {'runs': [run('pipeline', True, 1000.0, 2.0),
+                                 run('bare', False, 941.0, 1.2)], 'max_rate': []}}
+    ratio = next(t for t in benchmark.evaluate_targets(results)
+                 if t['name'] == 'p50_latency_ratio_1kHz [single]')
+    assert ratio['measured'] == 1.67 and ratio['met'] is False
+    assert ratio['note'] == 'pipeline 2.000 ms, bare 1.200 ms; bare not held (941/s recorded, ' \
+        'p50 1.2 ms)'

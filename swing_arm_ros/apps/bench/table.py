@@ -27,6 +27,15 @@ def _target(name: str, goal: str, measured: Any, met: bool | None, note: str = '
     return {'name': name, 'target': goal, 'measured': measured, 'met': met, 'note': note}
 
 
+def _unheld(chain: str, run: dict[str, Any]) -> str:
+    """A note that a chain did not hold its run's rate: a ratio to a reference that fell
+    behind (the bare chain at its own limit) says little."""
+    if run.get('held'):
+        return ''
+    return f'; {chain} not held ({run["received_hz"]:.0f}/s recorded, p50 ' \
+        f'{run["latency_ms"]["p50"]:.1f} ms)'
+
+
 def evaluate_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
     """Each target of issues 6, 12 and 14, met or not, from this run's numbers (None: not
     measured)."""
@@ -79,7 +88,8 @@ def evaluate_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
                 targets.append(_target(f'p50_latency_ratio_{label}' + tag,
                                        "<= 1.25x the bare chain's p50", round(p50 / b50, 2),
                                        p50 / b50 <= 1.25,
-                                       f'pipeline {p50:.3f} ms, bare {b50:.3f} ms'))
+                                       f'pipeline {p50:.3f} ms, bare {b50:.3f} ms'
+                                       + _unheld('pipeline', pipe) + _unheld('bare', bare)))
         if one_k is not None and one_k['latency_ms'].get('p99') is not None:
             p99 = one_k['latency_ms']['p99']
             targets.append(_target('pipeline_p99_1kHz' + tag, '< 5 ms at 1 kHz', round(p99, 2),
