@@ -149,6 +149,7 @@ def test_bench_command_end_to_end(tmp_path):
         assert r['samples'] > 50 and r['received_hz'] > 0
         assert 0 < r['latency_ms']['p50'] <= r['latency_ms']['p99'] <= r['latency_ms']['max']
         assert all(v is not None and v >= 0 for v in r['cpu_percent'].values())
+        assert all(stall['samples'] >= 1 and stall['peak_ms'] > 5.0 for stall in r['stalls'])
     assert set(runs['pipeline']['cpu_percent']) == {'trajectory_node', 'kinematics_node',
                                                     'metrics_node'}
     simulate = results['simulate']
@@ -175,3 +176,42 @@ def test_a_ratio_to_a_chain_that_fell_behind_says_so():
     assert ratio['measured'] == 1.67 and ratio['met'] is False
     assert ratio['note'] == 'pipeline 2.000 ms, bare 1.200 ms; bare not held (941/s recorded, ' \
         'p50 1.2 ms)'
+
+
+def test_stalls_are_found_attributed_and_placed_at_splits():
+    from swing_arm_ros.apps.bench.stalls import find_stalls
+
+    ms = 1_000_000
+    first = 10**18
+    stamps = first + np.arange(200) * ms  # 200 samples at 1 kHz
+    joint, poses, metrics = (np.full(200, 0.2), np.full(200, 0.5), np.full(200, 0.8))
+    # samples 50-57: the kinematics node behind (poses late, joint samples on time)
+    poses[50:58] = metrics[50:58] = 9.0
+    metrics[54] = 12.0
+    # samples 120-121 and 124 (one cluster: gaps of at most 3), joint samples late already
+    joint[[120, 121, 124]] = poses[[120, 121, 124]] = 6.0
+    metrics[[120, 121, 124]] = 6.5
+    # sample 190: only the metrics node (one sample)
+    metrics[190] = 7.0
+
+    def pairs(late_ms):
+        return np.column_stack([stamps, stamps + (late_ms * ms).astype(np.int64)])[::-1]
+
+    stalls = find_stalls(joint=pairs(joint), poses=pairs(poses), metrics=pairs(metrics),
+                         from_ns=int(stamps[10]), first_ns=first,
+                         split_starts_ns=[int(stamps[118]), int(stamps[180])])
+    assert [s.samples for s in stalls] == [8, 3, 1]  # the largest first
+    assert np.allclose([(s.start_s, s.end_s, s.peak_ms) for s in stalls], [
+        (0.050, 0.057, 12.0), (0.120, 0.124, 6.5), (0.190, 0.190, 7.0)], rtol=0, atol=1e-9)
+    assert [s.behind for s in stalls] == ['relay behind', 'publisher or recorder behind',
+                                          "recorder's own work"]
+    assert [s.split_ms for s in stalls] == [None, pytest.approx(2.0), pytest.approx(10.0)]
+    assert (stalls[0].joint_ms, stalls[0].poses_ms) == pytest.approx((0.2, 9.0))
+    assert stalls[1].describe() == ('3 samples at 0.12-0.12 s, peak 6.5 ms (joint samples 6.0, '
+                                    'poses 6.0: publisher or recorder behind; at a split '
+                                    '(+2 ms))')
+    assert stalls[2].describe().startswith('1 sample at 0.19-0.19 s')
+    assert find_stalls(joint=pairs(joint), poses=pairs(poses), metrics=pairs(metrics),
+                       from_ns=int(stamps[10]), first_ns=first, count=1)[0].samples == 8
+    quiet = pairs(np.full(200, 0.8))
+    assert find_stalls(joint=quiet, poses=quiet, metrics=quiet, from_ns=0, first_ns=first) == []

@@ -13,13 +13,14 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from .settings import HELD_P50_MS, HELD_SHARE, PAPER_RATE, STARTUP_TIMEOUT, STOP_TIMEOUT, WARMUP_S
+from .stalls import find_stalls
 
 # --------------------------------------------------------------------------------------
 
@@ -182,11 +183,13 @@ def _percentiles(values_ms: np.ndarray) -> dict[str, float | None]:
 
 
 def read_live_bag(bag: Path) -> dict[str, Any]:
-    """Per-topic counts, and (stamp, log time) of the samples and metrics, from a run's bag."""
+    """Per-topic counts, (stamp, log time) of the samples, their poses and their metrics, and
+    where the bag's later files (its splits) begin, from a run's bag."""
+    import yaml
     from rosbags.rosbag2 import Reader
 
     stamp = struct.Struct('<iI')
-    wanted = ('/swing/joint_trajectory', '/swing/metrics')
+    wanted = ('/swing/joint_trajectory', '/arm/poses', '/swing/metrics')
     pairs: dict[str, list[tuple[int, int]]] = {topic: [] for topic in wanted}
     with Reader(bag) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
@@ -194,7 +197,10 @@ def read_live_bag(bag: Path) -> dict[str, Any]:
         for conn, log_time, raw in reader.messages(connections=connections):
             sec, nanosec = stamp.unpack_from(raw, 4)
             pairs[conn.topic].append((sec * 1_000_000_000 + nanosec, log_time))
+    files = yaml.safe_load((bag / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information'].get('files') or []
     return {'counts': counts,
+            'split_starts_ns': [f['starting_time']['nanoseconds_since_epoch'] for f in files[1:]],
             **{topic: np.array(items, dtype=np.int64).reshape(-1, 2)
                for topic, items in pairs.items()}}
 
@@ -310,10 +316,14 @@ def live_run(chain: str, executor: str, rate: float, duration: float, *,
     latency = _percentiles((steady_metrics[:, 1] - steady_metrics[:, 0]) / 1e6)
     held = (lost == 0 and not problems and received_hz >= HELD_SHARE * rate
             and latency['p50'] is not None and latency['p50'] <= HELD_P50_MS)
+    stalls = find_stalls(joint=samples_ns, poses=recorded['/arm/poses'], metrics=metrics_ns,
+                         from_ns=window_start, first_ns=first,
+                         split_starts_ns=recorded['split_starts_ns'])
     result.update({
         'samples': samples, 'published_hz': published_hz, 'received_hz': received_hz,
         'lost': lost, 'lost_by_topic': lost_by_topic, 'held': bool(held),
         'latency_ms': latency,
+        'stalls': [{**asdict(stall), 'text': stall.describe()} for stall in stalls],
         'one_hop_ms': _percentiles((steady[:, 1] - steady[:, 0]) / 1e6),
         'recorded': recorded['counts'], 'problems': problems,
         'stats': {role: {k: v for k, v in s.items() if k != 'bag'} for role, s in stats.items()},

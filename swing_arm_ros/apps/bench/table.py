@@ -92,9 +92,12 @@ def evaluate_targets(results: dict[str, Any]) -> list[dict[str, Any]]:
                                        + _unheld('pipeline', pipe) + _unheld('bare', bare)))
         if one_k is not None and one_k['latency_ms'].get('p99') is not None:
             p99 = one_k['latency_ms']['p99']
+            stalls = one_k.get('stalls') or []
+            where = (f'; largest stall: {stalls[0]["text"]}' if stalls
+                     else '; no sample over 5 ms late')
             targets.append(_target('pipeline_p99_1kHz' + tag, '< 5 ms at 1 kHz', round(p99, 2),
                                    p99 < 5.0, f'max {_fmt(one_k["latency_ms"].get("max"), 1)}'
-                                   ' ms; a stall over 5 ms needs a name (profile)'))
+                                   f' ms{where}'))
         pm, bm = maxima.get(('pipeline', executor)), maxima.get(('bare', executor))
         if pm and bm and pm['max_held_hz'] and bm['max_held_hz']:
             ratio = pm['max_held_hz'] / bm['max_held_hz']
@@ -294,6 +297,13 @@ def format_report(results: dict[str, Any]) -> str:
         out.append(markdown_table(['chain', 'run', 'target Hz', 'published/s', 'recorded/s',
                                    'lost', 'p50 ms', 'p99 ms', 'hop p50 ms', 'CPU %', 'held'],
                                   rows))
+        stalled = [(r, stall) for r in live['runs'] if r['label'] == '1kHz'
+                   for stall in r.get('stalls') or []]
+        if stalled:
+            out.append('\nThe largest stalls at 1 kHz (clusters of samples whose metrics went '
+                       'out over 5 ms late; each hop\'s lateness at the worst one):\n')
+            out.append(markdown_table(['chain', 'stall'], [
+                [f'{r["chain"]} {r["executor"]}', stall['text']] for r, stall in stalled]))
         if live['max_rate']:
             out.append(f'\nHighest rate held (0 lost, /swing/metrics recorded at >= '
                        f'{HELD_SHARE:.0%} of the target rate, p50 latency <= {HELD_P50_MS:g} '
