@@ -35,7 +35,7 @@ from collections import defaultdict
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 from io import BytesIO
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import yaml
 from rosbags.interfaces import (Connection, ConnectionExtRosbag2, MessageDefinition,
@@ -45,6 +45,9 @@ from rosbags.rosbag2.enums import CompressionMode
 from rosbags.rosbag2.errors import WriterError
 from rosbags.rosbag2.metadata import dump_qos_v8, dump_qos_v9
 from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
+
+if TYPE_CHECKING:
+    from rosbags.typesys.store import Typestore
 
 #: A message record's head: opcode 0x05, record length, channel id, sequence (0, as rosbags
 #: writes it), log time, publish time (both the message's timestamp).
@@ -182,7 +185,7 @@ class BagWriter(Writer):
         if timestamp > self.max_timestamp:
             self.max_timestamp = timestamp
 
-    def add_connection(self, topic: str, msgtype: str, *, typestore=None,
+    def add_connection(self, topic: str, msgtype: str, *, typestore: Typestore | None = None,
                        msgdef: str | None = None, rihs01: str | None = None,
                        serialization_format: str = 'cdr',
                        offered_qos_profiles: Sequence[Qos] = ()) -> Connection:

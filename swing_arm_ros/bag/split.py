@@ -7,9 +7,10 @@ into a hidden ``.part_<n>`` directory; once closed its storage file moves to
 ``<bag>_<n>.<ext>`` and its metadata to ``.<bag>_<n>.metadata.yaml``. Closing the writer merges
 those into the bag's ``metadata.yaml``.
 
-Parts are opened and closed on one background thread: opening one takes some 7 ms (rosbags
-writes each topic's offered QoS as YAML) and closing one (index, summary, metadata) some 5,
-which would otherwise stall the recording callback once a second. The next part is opened
+Parts are opened and closed on one background thread: opening one takes some 3 ms (each
+topic's schema, channel and offered QoS) and closing one some 5 (index, summary, metadata;
+:mod:`.mcap_storage` writes the YAML with libyaml), which would otherwise stall the recording
+callback once a second. The next part is opened
 ahead, while the current one fills, so a split only swaps them; it is opened half a
 ``split_seconds`` after the split (or at once when it is needed sooner), so that the closing
 and the opening do not add up into one longer stall. An error there (a full disk) is raised
