@@ -6,6 +6,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -215,3 +216,24 @@ def test_stalls_are_found_attributed_and_placed_at_splits():
                        from_ns=int(stamps[10]), first_ns=first, count=1)[0].samples == 8
     quiet = pairs(np.full(200, 0.8))
     assert find_stalls(joint=quiet, poses=quiet, metrics=quiet, from_ns=0, first_ns=first) == []
+
+
+def test_a_live_process_that_does_not_stop_is_aborted_with_its_stacks(tmp_path, monkeypatch):
+    from swing_arm_ros.apps.bench import live_bench
+
+    monkeypatch.setattr(live_bench, 'STOP_TIMEOUT', 0.5)
+    out, err = tmp_path / 'p.out', tmp_path / 'p.err'
+    code = ('import signal, sys, time\n'
+            'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
+            'print("ready", flush=True)\n'
+            'time.sleep(60)\n')
+    with open(out, 'wb') as o, open(err, 'wb') as e:
+        popen = subprocess.Popen([sys.executable, '-c', code], stdout=o, stderr=e,
+                                 env=live_bench.live_environment(tmp_path))
+    proc = live_bench.LiveProcess(role='publisher', popen=popen, out=out, err=err)
+    while 'ready' not in out.read_text():
+        assert popen.poll() is None
+        time.sleep(0.01)
+    assert proc.stop() == -6  # SIGABRT, after faulthandler wrote the stacks
+    assert proc.hung
+    assert 'most recent call first' in proc.log() and 'line 4' in proc.log()  # the sleep

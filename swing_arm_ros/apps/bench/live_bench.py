@@ -75,6 +75,8 @@ class LiveProcess:
     popen: subprocess.Popen
     out: Path
     err: Path
+    #: It did not stop when asked (see :meth:`stop`).
+    hung: bool = False
 
     def log(self) -> str:
         return self.err.read_text(errors='replace') if self.err.exists() else ''
@@ -88,13 +90,21 @@ class LiveProcess:
         return {}
 
     def stop(self, sig: int = signal.SIGINT) -> int:
+        """Send ``sig`` and return the exit status. A process that does not stop within
+        STOP_TIMEOUT gets SIGABRT (its Python stacks go to its log: PYTHONFAULTHANDLER, see
+        :func:`live_environment`), then SIGKILL; :attr:`hung` says so."""
         if self.popen.poll() is None:
             self.popen.send_signal(sig)
         try:
             return self.popen.wait(timeout=STOP_TIMEOUT)
         except subprocess.TimeoutExpired:
-            self.popen.kill()
-            return self.popen.wait()
+            self.hung = True
+            self.popen.send_signal(signal.SIGABRT)
+            try:
+                return self.popen.wait(timeout=10.0)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                return self.popen.wait()
 
 
 #: The chains: per role, the module (and arguments) to run. ``bare`` is the baseline, a bare
@@ -160,6 +170,7 @@ def live_environment(log_dir: Path) -> dict[str, str]:
     env['ROS_DOMAIN_ID'] = str(1 + (base + next(_domain_counter)) % 100)
     env['ROS_LOG_DIR'] = str(log_dir / 'ros_log')
     env['PYTHONUNBUFFERED'] = '1'
+    env['PYTHONFAULTHANDLER'] = '1'  # a process that hangs dumps its stacks on SIGABRT
     return env
 
 
@@ -278,7 +289,10 @@ def live_run(chain: str, executor: str, rate: float, duration: float, *,
                 proc.popen.kill()
                 proc.popen.wait()
     stats = {role: proc.stats() for role, proc in procs.items()}
-    problems += [f'{role} exited with {code}' for role, code in codes.items() if code != 0]
+    problems += [f'{role} did not stop within {STOP_TIMEOUT:g} s of SIGINT; its log ends: '
+                 f'{procs[role].log()[-1500:]}' for role in codes if procs[role].hung]
+    problems += [f'{role} exited with {code}' for role, code in codes.items()
+                 if code != 0 and not procs[role].hung]
     problems += [f'{role} printed no stats' for role, s in stats.items() if not s]
     wall = max(wall1 - wall0, 1e-9)
     cpu = {ROLE_NODES[role] if chain == 'pipeline' else f'bare_{role}':
