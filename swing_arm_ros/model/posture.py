@@ -14,8 +14,8 @@ in the same order of operations and without fused multiply-adds, so it gives the
 live and offline stay one model.
 
 Why C: at N = 1 the model is some 600 float operations, and CPython spends about 50 ns on
-each (a box per result), so the chain and the inverse dynamics cost 25-35 us a sample on
-Python floats against about 1 us in C. ``swing-arm bench`` times both.
+each (a box per result), so the chain and the inverse dynamics cost some 30 and 60 us a
+sample on Python floats against about 2 us in C. ``swing-arm bench`` times both.
 """
 
 from __future__ import annotations

@@ -372,12 +372,9 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
     part('stamp_join_pair', join_pair)
     with tempfile.TemporaryDirectory(prefix='swing_arm_bench_') as tmp:
         # metrics_node's recorder: a split bag (one stamp here, so no split in the calls)
-        bag = SplitBagWriter(Path(tmp) / 'bag', split_seconds=1.0).open()
-        try:
+        with SplitBagWriter(Path(tmp) / 'bag', split_seconds=1.0) as bag:
             part('bag_write', lambda: bag.write(topics.JOINT_STATES, stamp, js_bytes),
                  calls=20000)
-        finally:
-            bag.close()
         split_stalls = _split_bag_stalls(Path(tmp) / 'split', js_bytes)
     del metrics_bytes
     nodes = {
