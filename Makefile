@@ -1,6 +1,9 @@
 # The two commands of README.md. Each creates .venv and installs what it needs if missing:
 #   make demo   the runtime set (requirements.txt), then the main job on the shipped forehand
-#   make test   the runtime set and the test set (requirements-test.txt), then the test suite
+#   make test   every set (runtime, batch, foxglove, test), then the test suite
+# The two jobs whose sets make demo leaves out (swing_arm_ros/extras.py):
+#   make with-batch      requirements-batch.txt: swing-arm batch (Dask, pyarrow)
+#   make with-foxglove   requirements-foxglove.txt: the live Foxglove view (foxglove-sdk)
 # And for the suite itself:
 #   make test-fast     the tests that start no ROS process and take under ~5 s (-m "not ros
 #                      and not slow"): under a minute
@@ -15,7 +18,7 @@ RUNTIME_STAMP := $(VENV)/.installed-runtime
 STAMP := $(VENV)/.installed
 PIP := $(BIN)/python -m pip --disable-pip-version-check
 
-.PHONY: demo test test-fast coverage test-repeat bench clean-venv browser
+.PHONY: demo test test-fast coverage test-repeat bench clean-venv browser with-batch with-foxglove
 
 $(RUNTIME_STAMP): requirements.txt constraints.txt setup.py swing_arm_ros/model/_posture.c
 	@echo "== $(VENV): a Python virtual environment"
@@ -26,7 +29,23 @@ $(RUNTIME_STAMP): requirements.txt constraints.txt setup.py swing_arm_ros/model/
 	$(PIP) install --quiet --no-deps --no-build-isolation -e .
 	touch $@
 
-$(STAMP): $(RUNTIME_STAMP) requirements-test.txt constraints.txt
+BATCH_STAMP := $(VENV)/.installed-batch
+FOXGLOVE_STAMP := $(VENV)/.installed-foxglove
+
+$(BATCH_STAMP): $(RUNTIME_STAMP) requirements-batch.txt constraints.txt
+	@echo "== $(VENV): the batch set, requirements-batch.txt (Dask, pyarrow)"
+	$(PIP) install -r requirements-batch.txt -c constraints.txt
+	touch $@
+
+$(FOXGLOVE_STAMP): $(RUNTIME_STAMP) requirements-foxglove.txt constraints.txt
+	@echo "== $(VENV): the Foxglove set, requirements-foxglove.txt (foxglove-sdk)"
+	$(PIP) install -r requirements-foxglove.txt -c constraints.txt
+	touch $@
+
+with-batch: $(BATCH_STAMP)
+with-foxglove: $(FOXGLOVE_STAMP)
+
+$(STAMP): $(BATCH_STAMP) $(FOXGLOVE_STAMP) requirements-test.txt constraints.txt
 	@echo "== $(VENV): the test set, requirements-test.txt (pytest, colcon, Pinocchio, mcap, ...)"
 	$(PIP) install -r requirements-test.txt -c constraints.txt
 	touch $@
@@ -73,7 +92,7 @@ test-repeat: $(STAMP) browser
 	test/repeat.sh $(N) $(HOGS) $(BIN)/python $(XDIST) $(PYTEST_ARGS)
 
 # swing-arm bench (a few minutes; BENCH_ARGS=--quick for under one), live runs isolated as tests are.
-bench: $(RUNTIME_STAMP)
+bench: $(BATCH_STAMP) $(FOXGLOVE_STAMP)
 	$(PIP) install --quiet -r requirements-bench.txt -c constraints.txt
 	test/isolated.sh $(BIN)/swing-arm bench $(BENCH_ARGS)
 

@@ -29,9 +29,10 @@ setup(
     # which a ROS 2 install provides (requirements.txt pins their PyPI wheels).
     install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'ruamel.yaml.clib',
                       'rosbags>=0.11,<0.12', 'matplotlib', 'tqdm',
-                      'foxglove-sdk>=0.30,<0.31', 'ezc3d>=1.7,<1.8',
-                      'plotly>=7.1,<8', 'dask[distributed]>=2026.8',
-                      'pyarrow>=14'],
+                      'ezc3d>=1.7,<1.8', 'plotly>=7.1,<8'],
+    # requirements-batch.txt and requirements-foxglove.txt (swing_arm_ros/extras.py)
+    extras_require={'batch': ['dask[distributed]>=2026.8', 'pyarrow>=14'],
+                    'foxglove': ['foxglove-sdk>=0.30,<0.31']},
     ext_modules=[posture_kernel],
     zip_safe=False,
     maintainer='swing_arm_ros developers',

@@ -17,7 +17,7 @@ PACKAGE = REPO / 'swing_arm_ros'
 
 #: Layer of each top-level part of the package, lowest first; a module may import its own
 #: layer and those below.
-LAYERS = {'__init__': 0, 'errors': 0, 'defaults': 0, 'lifetime': 0, 'model': 1, 'messages': 2,
+LAYERS = {'__init__': 0, 'errors': 0, 'defaults': 0, 'lifetime': 0, 'extras': 0, 'model': 1, 'messages': 2,
           'bag': 3, 'nodes': 4, 'apps': 5}
 #: Third-party packages a layer must not import (a model that imports rclpy is not pure).
 FORBIDDEN = {

@@ -23,6 +23,15 @@ from conftest import REPO
 NOT_RUNTIME = {
     'pinocchio': 'swing-arm bench\'s peer, requirements-bench.txt (its rows skip without it)',
     'websockets': 'swing-arm bench\'s Foxglove relay row, a protocol client (requirements-bench.txt)',
+    'dask': 'swing-arm batch, requirements-batch.txt (swing_arm_ros/extras.py)',
+    'distributed': 'swing-arm batch, requirements-batch.txt',
+    'pyarrow': 'swing-arm batch\'s table, requirements-batch.txt',
+    'foxglove': 'the live Foxglove view, requirements-foxglove.txt',
+}
+#: The optional sets: requirements file, setup.py extra, the modules it must provide.
+OPTIONAL_SETS = {
+    'requirements-batch.txt': ('batch', {'dask', 'distributed', 'pyarrow'}),
+    'requirements-foxglove.txt': ('foxglove', {'foxglove'}),
 }
 
 
@@ -81,7 +90,8 @@ def _package_imports() -> dict[str, str]:
 
 def test_every_requirement_is_pinned_in_constraints():
     pins = _pins()
-    for name in ('requirements.txt', 'requirements-test.txt', 'requirements-bench.txt'):
+    for name in ('requirements.txt', 'requirements-test.txt', 'requirements-bench.txt',
+                 *OPTIONAL_SETS):
         for requirement in _requirements(name):
             (spec,) = requirement.specifier
             assert spec.operator == '==', (name, requirement)
@@ -110,8 +120,30 @@ def test_the_test_set_adds_only_what_the_runtime_set_lacks():
     assert not runtime & test_only
     # the heavy test tools stay out of what make demo installs
     closure = _closure(_requirements('requirements.txt'))
-    for name in ('pytest', 'coverage', 'colcon-core', 'pin', 'mcap', 'websockets'):
+    for name in ('pytest', 'coverage', 'colcon-core', 'pin', 'mcap', 'websockets',
+                 'dask', 'distributed', 'pyarrow', 'foxglove-sdk'):
         assert name not in closure, name
+
+
+def test_each_optional_set_provides_its_job_and_matches_setup_py_and_extras():
+    from swing_arm_ros.extras import EXTRAS
+
+    tree = ast.parse((REPO / 'setup.py').read_text())
+    (call,) = [node for node in ast.walk(tree) if isinstance(node, ast.Call)
+               and getattr(node.func, 'id', '') == 'setup']
+    (keyword,) = [k for k in call.keywords if k.arg == 'extras_require']
+    extras = ast.literal_eval(keyword.value)
+    providers = metadata.packages_distributions()
+    runtime = {_normal(r.name) for r in _requirements('requirements.txt')}
+    for file, (extra, modules) in OPTIONAL_SETS.items():
+        wanted = _requirements(file)
+        names = {_normal(r.name) for r in wanted}
+        assert not names & runtime, (file, names & runtime)
+        assert names == {_normal(Requirement(e).name) for e in extras[extra]}, file
+        assert EXTRAS[extra].requirements == file and set(EXTRAS[extra].modules) == modules
+        closure = _closure(wanted)
+        for module in modules:
+            assert {_normal(d) for d in providers[module]} & closure, (file, module)
 
 
 def test_setup_py_install_requires_is_part_of_the_runtime_set():

@@ -16,6 +16,7 @@ from typing import Any
 from ..bag.export import export_csv
 from ..bag.info import bag_info, format_bag_info
 from ..defaults import DEFAULT_DISCOVERY_WAIT
+from ..extras import require_extra
 from .arguments import positive_float, seconds
 from .foxglove_view import add_foxglove_argument
 
@@ -63,6 +64,8 @@ def _remap(text: str) -> str:
 def _cmd_play(args: argparse.Namespace) -> int:
     from ..bag.reader import BagPlayback, lead_seconds
 
+    if args.foxglove is not None:
+        require_extra('foxglove', '--foxglove')
     # Check the bag and the choices before any rclpy: a bad bag is one line, exit status 2.
     BagPlayback(args.bag, rate=args.rate, start_offset=args.start_offset,
                 topics=args.topics or None, loop=args.loop)

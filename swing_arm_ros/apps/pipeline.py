@@ -29,6 +29,7 @@ from ..bag.writer import check_bag_path
 from ..defaults import (DEFAULT_DISCOVERY_WAIT, DEFAULT_EXECUTOR, DEFAULT_SAMPLE_PERIOD,
                         default_swing_path)
 from ..errors import BagError, SwingArmError
+from ..extras import require_extra
 from ..lifetime import child_environment
 from ..messages.topics import SAMPLE_TOPICS, namespaced
 from ..model.swing_file import load_swing
@@ -306,6 +307,8 @@ def _cmd_pipeline(args: argparse.Namespace) -> int:
 
     from .capture_import import pipeline_inputs
 
+    if args.foxglove is not None:
+        require_extra('foxglove', '--foxglove')
     bag = args.bag or timestamped_bag_path()
     check_bag_path(bag)  # before an import's work
     swing_csv, arm_files = pipeline_inputs(args.swing_csv or default_swing_path(), args)

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 from ..errors import SwingArmError
+from ..extras import require_extra
 from ..messages.cdr import TYPESTORE
 from ..messages.topics import TOPICS
 
@@ -110,6 +111,7 @@ class FoxgloveRelay:
 
     def __init__(self, topics: Sequence[RelayTopic], *, host: str = DEFAULT_HOST,
                  port: int = DEFAULT_PORT, name: str = 'swing_arm_ros') -> None:
+        require_extra('foxglove', 'the Foxglove view')
         import foxglove
 
         self._lock = threading.Lock()

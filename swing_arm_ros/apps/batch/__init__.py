@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from ...defaults import DEFAULT_SAMPLE_PERIOD
+from ...extras import require_extra
 from ..arguments import finite_seconds, positive_float, positive_int
 from ..optimize import MAX_ITERATIONS
 from .engine import TRANSFERS, BatchResult, run_batch
@@ -117,6 +118,8 @@ def _command_text(args: argparse.Namespace) -> str:
 
 def _cmd_batch(args: argparse.Namespace) -> int:
     from ...model.arm_model import ArmModel, load_arm_model
+
+    require_extra('batch', 'swing-arm batch')
 
     if args.scheduler and args.workers:
         raise BatchError('--workers sizes the local cluster; with --scheduler the cluster '

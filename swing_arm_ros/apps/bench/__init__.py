@@ -49,6 +49,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ...defaults import DEFAULT_EXECUTOR
+from ...extras import require_extra
 from .batch_bench import batch_benchmark
 from .command_bench import simulate_benchmark
 from .live_bench import IsolationError, live_benchmark, parse_rates, require_localhost_discovery
@@ -79,6 +80,11 @@ def run_benchmark(options: argparse.Namespace, log: Callable[[str], None]) -> di
     started = time.monotonic()
     if options.live:
         require_localhost_discovery()  # refuse before spending minutes on the rest
+    # and before any row, the optional sets the chosen rows need (make bench installs both)
+    if options.model:
+        require_extra('foxglove', 'swing-arm bench (its Foxglove relay row)')
+    if options.batch:
+        require_extra('batch', 'swing-arm bench --batch')
     if options.model:
         log('model, offline:')
         results['model'] = model_benchmark(options.sizes, log=log)
