@@ -195,17 +195,21 @@ def test_pipeline_inputs_are_a_swing_file_and_the_subjects_arm_for_every_node(tm
     labels, positions, truth = cs.make_capture(SHORT)
     capture = write(tmp_path, 'trc', labels, positions)
     args = build_parser().parse_args(['pipeline', str(capture)])
-    swing_csv, params = pipeline_inputs(capture, args)
-    np.testing.assert_allclose(load_swing(swing_csv).angles_deg, np.rad2deg(truth), atol=1e-6)
-    assert set(params) == {'trajectory_node', 'kinematics_node', 'metrics_node'}
-    arm = load_arm_model(params['metrics_node']['arm_file'])
-    assert abs(arm.upper_arm_length - cs.L1) < 1e-9
+    with pipeline_inputs(capture, args) as (swing_csv, params):
+        np.testing.assert_allclose(load_swing(swing_csv).angles_deg, np.rad2deg(truth),
+                                   atol=1e-6)
+        assert set(params) == {'trajectory_node', 'kinematics_node', 'metrics_node'}
+        arm = load_arm_model(params['metrics_node']['arm_file'])
+        assert abs(arm.upper_arm_length - cs.L1) < 1e-9
+    # the run's import is gone with the run
+    assert not swing_csv.exists() and not swing_csv.parent.exists()
     # a swing file as it is; --arm (the imported arm) goes to every node
     arm_out = tmp_path / 'arm.yaml'
     assert main(['import', str(capture), '-o', str(tmp_path / 's.csv'), '--arm-out',
                  str(arm_out)]) == 0
     args = build_parser().parse_args(['pipeline', str(tmp_path / 's.csv'), '--arm',
                                       str(arm_out)])
-    swing_csv, params = pipeline_inputs(tmp_path / 's.csv', args)
-    assert swing_csv == tmp_path / 's.csv'
-    assert {p['arm_file'] for p in params.values()} == {arm_out.resolve()}
+    with pipeline_inputs(tmp_path / 's.csv', args) as (swing_csv, params):
+        assert swing_csv == tmp_path / 's.csv'
+        assert {p['arm_file'] for p in params.values()} == {arm_out.resolve()}
+    assert swing_csv.exists()  # the user's own file stays

@@ -8,11 +8,12 @@ capture on the way (printing its fit report) and loads a swing file otherwise.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import tempfile
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Iterator
 
 from ..errors import CaptureError
 from ..model.arm_model import ArmModel, load_arm_model
@@ -153,20 +154,24 @@ def add_import_parser(sub: Any) -> argparse.ArgumentParser:
     return parser
 
 
-def pipeline_inputs(path: Path, args: argparse.Namespace) -> tuple[Path, dict]:
-    """For ``swing-arm pipeline``: (swing file, the nodes' extra parameters). A capture is
-    imported into a temporary swing file and the subject's arm file (the nodes read files),
-    its report printed; a swing file is used as it is, with ``--arm`` if given."""
+@contextlib.contextmanager
+def pipeline_inputs(path: Path, args: argparse.Namespace) -> Iterator[tuple[Path, dict]]:
+    """For ``swing-arm pipeline``: (swing file, the nodes' extra parameters) while the run
+    lasts. A capture is imported into a temporary swing file and the subject's arm file (the
+    nodes read files), its report printed, and both are removed when the run ends
+    (``swing-arm import`` keeps them); a swing file is used as it is, with ``--arm`` if given."""
     nodes = ('trajectory_node', 'kinematics_node', 'metrics_node')
     base = getattr(args, 'arm', None)
     if not is_capture(path):
-        if base is None:
-            return path, {}
-        load_arm_model(base)   # a bad arm file fails here, before any process starts
-        return path, {node: {'arm_file': Path(base).resolve()} for node in nodes}
+        if base is not None:
+            load_arm_model(base)   # a bad arm file fails here, before any process starts
+        yield path, ({node: {'arm_file': Path(base).resolve()} for node in nodes}
+                     if base is not None else {})
+        return
     swing, arm, report = swing_or_capture(path, args, load_arm_model(base) if base else None)
-    folder = Path(tempfile.mkdtemp(prefix='swing_arm_capture_'))
-    csv, arm_file = folder / (path.stem + '.csv'), folder / 'arm.yaml'
-    write_import(swing, arm, report, csv, arm_file)
-    print(f'imported: {csv}, subject arm {arm_file}', file=sys.stderr)
-    return csv, {node: {'arm_file': arm_file} for node in nodes}
+    with tempfile.TemporaryDirectory(prefix='swing_arm_capture_') as scratch:
+        csv, arm_file = Path(scratch) / (path.stem + '.csv'), Path(scratch) / 'arm.yaml'
+        write_import(swing, arm, report, csv, arm_file)
+        print(f'imported {path} for this run (swing-arm import keeps the swing and the '
+              'subject\'s arm)', file=sys.stderr)
+        yield csv, {node: {'arm_file': arm_file} for node in nodes}

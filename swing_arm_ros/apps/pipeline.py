@@ -225,24 +225,27 @@ def run_nodes(swing_csv: Path, bag: Path, *, sample_period: float = DEFAULT_SAMP
     log_dir = Path(tempfile.mkdtemp(prefix='swing_arm_pipeline_'))
     swing_seconds = swing.duration / playback_speed
     common = {'executor': executor}
-    bridge = (start_foxglove_node(lambda *a: _start(*a, namespace=namespace), foxglove, common,
-                                  log_dir, env, announce)
-              if foxglove is not None else None)  # first: subscribed before the swing starts
-    waits = max(discovery_wait, FOXGLOVE_START_DELAY) if bridge else discovery_wait
-    nodes = [
-        _start('metrics_node', 'metrics_node', {**common, 'bag_directory': Path(bag),
-                                                'exit_at_end': True,
-                                                **extra.get('metrics_node', {})},
-               log_dir, env, namespace),
-        _start('kinematics_node', 'kinematics_node', {**common,
-                                                      **extra.get('kinematics_node', {})},
-               log_dir, env, namespace),
-        _start('trajectory_node', 'trajectory_node', {
+    waits = max(discovery_wait, FOXGLOVE_START_DELAY) if foxglove else discovery_wait
+    plan = [
+        ('metrics_node', {**common, 'bag_directory': Path(bag), 'exit_at_end': True,
+                          **extra.get('metrics_node', {})}),
+        ('kinematics_node', {**common, **extra.get('kinematics_node', {})}),
+        ('trajectory_node', {
             **common, 'swing_file': Path(swing_csv).resolve(), 'sample_period': sample_period,
             'playback_speed': playback_speed, 'wait_for_subscribers': True,
-            'discovery_wait': waits, **extra.get('trajectory_node', {})},
-               log_dir, env, namespace),
+            'discovery_wait': waits, **extra.get('trajectory_node', {})}),
     ]
+    bridge = None
+    nodes: list[NodeProcess] = []
+    try:  # a start that fails (or Ctrl-C during the starts) stops those already started
+        if foxglove is not None:  # first: subscribed before the swing starts
+            bridge = start_foxglove_node(lambda *a: _start(*a, namespace=namespace), foxglove,
+                                         common, log_dir, env, announce)
+        for name, params in plan:
+            nodes.append(_start(name, name, params, log_dir, env, namespace))
+    except BaseException:
+        _stop_all(([bridge] if bridge else []) + nodes)
+        raise
     if bridge is not None:
         nodes.append(bridge)
     metrics = nodes[0]
@@ -311,12 +314,13 @@ def _cmd_pipeline(args: argparse.Namespace) -> int:
         require_extra('foxglove', '--foxglove')
     bag = args.bag or timestamped_bag_path()
     check_bag_path(bag)  # before an import's work
-    swing_csv, arm_files = pipeline_inputs(args.swing_csv or default_swing_path(), args)
-    result = run_pipeline(swing_csv, bag, sample_period=args.sample_period,
-                          playback_speed=args.playback_speed, executor=args.executor,
-                          namespace=args.namespace, discovery_wait=args.discovery_wait,
-                          foxglove=args.foxglove, extra_params=arm_files,
-                          announce=lambda line: print(line, flush=True))
+    with pipeline_inputs(args.swing_csv or default_swing_path(), args) as (swing_csv,
+                                                                           arm_files):
+        result = run_pipeline(swing_csv, bag, sample_period=args.sample_period,
+                              playback_speed=args.playback_speed, executor=args.executor,
+                              namespace=args.namespace, discovery_wait=args.discovery_wait,
+                              foxglove=args.foxglove, extra_params=arm_files,
+                              announce=lambda line: print(line, flush=True))
     topics = sorted(set(result.published) | set(result.recorded))
     width = max(len(t) for t in topics) if topics else 5
     lines = [f'  {"topic":<{width}}  published  recorded']

@@ -20,6 +20,8 @@ only when ``~/start`` (std_srvs/Trigger) is called.
 
 from __future__ import annotations
 
+import atexit
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -89,6 +91,7 @@ def _load_swing(node: Node, path: Path):
     if not is_capture(path):
         return load_swing(path), None
     folder = Path(tempfile.mkdtemp(prefix='swing_arm_capture_'))
+    atexit.register(shutil.rmtree, folder, True)  # the node's import lasts as long as it does
     csv, arm_file = folder / (path.stem + '.csv'), folder / 'arm.yaml'
     run = subprocess.run([sys.executable, '-m', 'swing_arm_ros.apps.cli', 'import', str(path),
                           '-o', str(csv), '--arm-out', str(arm_file)],
