@@ -33,7 +33,7 @@ from ..extras import require_extra
 from ..lifetime import child_environment
 from ..messages.topics import SAMPLE_TOPICS, namespaced
 from ..model.swing_file import load_swing
-from ..nodes import read_stats, stats_environment
+from ..nodes import parameter_arguments, read_stats, stats_environment
 from .arguments import positive_float, seconds
 from .foxglove_view import (FOXGLOVE_START_DELAY, add_foxglove_argument, foxglove_lines,
                             start_foxglove_node)
@@ -107,11 +107,7 @@ def _start(name: str, module: str, params: dict[str, object], log_dir: Path,
     args = [sys.executable, '-m', f'swing_arm_ros.nodes.{module}', '--ros-args']
     if namespace:
         args += ['-r', f'__ns:={namespace}']
-    for key, value in params.items():
-        text = str(value).lower() if isinstance(value, bool) else str(value)
-        if isinstance(value, Path):  # a YAML string whatever the name ('0.1', 'a: b', '-x')
-            text = "'" + text.replace("'", "''") + "'"
-        args += ['-p', f'{key}:={text}']
+    args += parameter_arguments(params)
     log = log_dir / f'{name}.log'
     with open(log, 'wb') as err, open(log.with_suffix('.out'), 'wb') as out:
         process = subprocess.Popen(args, stdout=out, stderr=err, start_new_session=True,

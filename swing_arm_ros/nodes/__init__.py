@@ -55,3 +55,16 @@ PARAMETER_NAMES = frozenset({
     # foxglove_node
     'foxglove_host', 'foxglove_port',
 })
+
+
+def parameter_arguments(params: dict[str, object]) -> list[str]:
+    """``-p name:=value`` arguments (after ``--ros-args``) that give a node process ``params``:
+    a bool as ROS writes it (true/false), a path as a YAML string whatever its text ('0.1',
+    'a: b', '-x' stay strings), anything else as its ``str``."""
+    args: list[str] = []
+    for key, value in params.items():
+        text = str(value).lower() if isinstance(value, bool) else str(value)
+        if isinstance(value, Path):
+            text = "'" + text.replace("'", "''") + "'"
+        args += ['-p', f'{key}:={text}']
+    return args

@@ -19,7 +19,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ...lifetime import child_environment
-from ...nodes import read_stats, stats_environment
+from ...nodes import parameter_arguments, read_stats, stats_environment
 from .settings import HELD_P50_MS, HELD_SHARE, PAPER_RATE, STARTUP_TIMEOUT, STOP_TIMEOUT, WARMUP_S
 from .stalls import find_stalls
 
@@ -174,10 +174,7 @@ def live_environment(log_dir: Path) -> dict[str, str]:
 
 def _start_process(role: str, module_args: list[str], params: dict[str, Any], log_dir: Path,
                    env: dict[str, str]) -> LiveProcess:
-    args = [sys.executable, '-m', *module_args, '--ros-args']
-    for key, value in params.items():
-        text = str(value).lower() if isinstance(value, bool) else str(value)
-        args += ['-p', f'{key}:={text}']
+    args = [sys.executable, '-m', *module_args, '--ros-args', *parameter_arguments(params)]
     out, err = log_dir / f'{role}.out', log_dir / f'{role}.err'
     with open(out, 'wb') as o, open(err, 'wb') as e:
         popen = subprocess.Popen(args, stdout=o, stderr=e, start_new_session=True,
