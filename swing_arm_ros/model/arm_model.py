@@ -244,15 +244,10 @@ def load_arm_model(path: Path | str) -> ArmModel:
     The file may also be a ROS parameter file: then the values under any node's
     ``ros__parameters`` key ``arm`` are used.
     """
-    import yaml
+    from .yaml_file import read_yaml
 
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise ArmModelError(f'{path}: cannot be read: {exc.strerror}') from None
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise ArmModelError(f'{path}: not valid YAML: {str(exc).splitlines()[0]}') from None
+    data = read_yaml(path, ArmModelError)
     if data is None:
         return ArmModel()
     try:

@@ -110,15 +110,10 @@ def load_marker_map(path: Path | str | None, side: str = 'right') -> MarkerMap:
         raise CaptureError(f'side must be right or left, got {side!r}')
     if path is None:
         return MarkerMap(side=side)
-    import yaml
+    from ..yaml_file import read_yaml
 
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise CaptureError(f'{path}: cannot be read: {exc.strerror}') from None
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise CaptureError(f'{path}: not valid YAML: {str(exc).splitlines()[0]}') from None
+    data = read_yaml(path, CaptureError)
     if not isinstance(data, dict) or not data:
         raise CaptureError(f'{path}: a marker map is a YAML mapping of default labels to the '
                            'file\'s labels (RELB: r_lelbow_study)')
