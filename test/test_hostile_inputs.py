@@ -183,7 +183,7 @@ def _random_pose_array(rng, stamp_ns):
 
 
 def input_rules(msg):
-    """(reason it is dropped, or None; q in q1..q6 order) by the input rules the README
+    """(reason it is dropped, or None; q in q1..q6 order) by the input rules docs/nodes.md
     states: all six joints by name (any order, extra ones ignored), one value per name,
     finite; an empty velocity is unknown."""
     names = list(msg.name)

@@ -54,8 +54,8 @@ def test_spline_basis_is_the_not_a_knot_spline(forehand, wobbled):
     assert len(parts) == 17 * 4 + 1 and set(forehand.times) <= set(parts)
 
 
-#: Eq. 7's weight sets and neutral posture (the paper), the range of motion (README's table,
-#: degrees) and Winter's centre-of-mass fractions, typed in for the references below.
+#: Eq. 7's weight sets and neutral posture (the paper), the range of motion (docs/dynamics.md's
+#: table, degrees) and Winter's centre-of-mass fractions, typed in for the references below.
 WEIGHTS = {'segmental_mass': np.array([2.17, 2.17, 1.27, 1.27, 0.83, 0.83]),
            'accumulated_mass': np.array([4.27, 4.27, 2.10, 2.10, 0.83, 0.83]),
            'segment_length': np.array([28.04, 28.04, 30.69, 30.69, 56.20, 56.20])}
@@ -103,7 +103,7 @@ def test_costs_are_eqs_7_to_10_discomfort_and_effort_integrated(forehand, arm, g
     integrands['effort'] = (rnea_torques(q, qd, qdd) ** 2).sum(axis=1)
     for name, integrand in integrands.items():
         assert values[name] == pytest.approx(np.trapezoid(integrand, grid), rel=1e-12), name
-    assert values['effort'] == pytest.approx(96958.157, rel=1e-7)  # README: 9.696e4
+    assert values['effort'] == pytest.approx(96958.157, rel=1e-7)  # docs/optimizer.md: 9.696e4
     assert values['displacement'] == 0.0
     # eq. 9 per second: (m g dh/dt)^2 with dh/dt by central differences of the COM heights
     h = 1e-6
@@ -267,7 +267,7 @@ def test_reachable_speed_bounds_every_swing_in_range(forehand, arm):
     kin = arm_kinematics(spline(impact.time), arm, velocities=spline(impact.time, 1))
     speeds = kin.speeds[:, 3]
     assert speeds.max() < bound
-    # The README's rule, computed here: dq_j/dt at the impact time is linear in the knots
+    # docs/optimizer.md's rule, computed here: dq_j/dt at the impact time is linear in the knots
     # (scipy's spline of the unit vectors gives the weights); over the box of ranges, with
     # the start knot fixed, its largest magnitude is the sum of |weight| x the far end; the
     # racket centre is at most l1 + l2 + l3 from q1's and q2's axes, l2 + l3 from q3's and l3
@@ -280,7 +280,7 @@ def test_reachable_speed_bounds_every_swing_in_range(forehand, arm):
     bottom = start + np.where(free > 0, free * RANGES[:, 0], free * RANGES[:, 1]).sum(axis=0)
     reach = np.array([0.2804 + 0.3069 + 0.5620] * 2 + [0.3069 + 0.5620] + [0.5620] * 3)
     assert bound == pytest.approx(np.maximum(np.abs(top), np.abs(bottom)) @ reach, rel=1e-12)
-    assert bound == pytest.approx(1029.5, abs=0.05)  # the README's value, to its digits
+    assert bound == pytest.approx(1029.5, abs=0.05)  # docs/optimizer.md's value, to its digits
     with pytest.raises(OptimizationError, match='cannot reach 2000.0 m/s'):
         optimize_swing(_problem(forehand, {'effort': 1.0}, Bounds(
             limits=limits, impact=recorded_impact(trajectory, arm, racket_speed=2000.0))), arm)

@@ -3,7 +3,7 @@
 The least-effort forehand is checked against computations written here: the racket centre
 from a product of eq. 1's matrices for Table 1 typed from the paper, its velocity by
 differences in time of that position along scipy's spline of the written file, and the
-ranges of motion typed from the README's table. The optimized swing also runs through the
+ranges of motion typed from docs/dynamics.md's table. The optimized swing also runs through the
 live pipeline (real node processes, inside test/isolated.sh).
 """
 
@@ -26,7 +26,7 @@ L1, L2, L3, SHOULDER = 0.2804, 0.3069, 0.5620, 1.70
 TABLE_1 = ((0.0, None, 0.0, -90.0, 0.0), (0.0, 0, 0.0, 90.0, 0.0), (0.0, 1, 0.0, 0.0, L1),
            (90.0, 2, 0.0, 90.0, 0.0), (0.0, 3, L2, -90.0, 0.0), (-90.0, 4, 0.0, -90.0, 0.0),
            (0.0, 5, 0.0, 0.0, L3))
-#: The README's range of motion table, q limits in degrees.
+#: docs/dynamics.md's range of motion table, q limits in degrees.
 LIMITS_DEG = np.array([[-90, 130], [-60, 180], [0, 150], [-170, -10], [-70, 80], [-20, 30]])
 
 
@@ -135,7 +135,7 @@ def test_least_effort_swing_costs_less_effort(least_effort, arm):
     grid = np.arange(101) * 0.0035
     recorded = _pinocchio_effort(times, TABLE_2_DEG, grid)[0]
     optimized = _pinocchio_effort(times, angles, grid)[0]
-    # The README's optimizer table: effort 9.696e4 recorded, 3197 optimized (3.3 %), each to
+    # docs/optimizer.md's cost table: effort 9.696e4 recorded, 3197 optimized (3.3 %), each to
     # the digits it prints.
     assert recorded == pytest.approx(9.696e4, abs=5)
     assert optimized == pytest.approx(3197, abs=0.5)
@@ -308,7 +308,7 @@ def test_report_compares_two_swings(tmp_path, least_effort, arm):
             peak = results[kind]['swings'][label]['dynamics']['joints']
             assert peak['q2_shoulder_about_y']['peak_torque_N_m'] == pytest.approx(
                 np.abs(tau[:, 1]).max(), rel=1e-5)
-    # the README's 3.3 % of the recorded effort
+    # docs/optimizer.md's 3.3 % of the recorded effort
     assert results['csv']['costs']['effort']['B_over_A'] == pytest.approx(0.033, abs=0.0005)
     markdown = (tmp_path / 'compare_csv' / 'compare_summary.md').read_text()
     assert '| effort (N^2 m^2 s) | 9.696e+04 |' in markdown

@@ -1,6 +1,7 @@
-"""The README's parameter table is what the nodes declare: each node is built here (rclpy in
-this process, inside test/isolated.sh) and its parameters, types, defaults, ranges and
-read-only flags are compared with the table under "Parameters"."""
+"""The parameter tables are what the nodes declare: each node is built here (rclpy in this
+process, inside test/isolated.sh) and its parameters, types, defaults, ranges and read-only
+flags are compared with the full table under "Parameters" in docs/nodes.md; the README's
+shorter table under "Parameters" gives each of its rows as docs/nodes.md does."""
 
 from __future__ import annotations
 
@@ -24,8 +25,11 @@ DESCRIPTOR_TYPES = {1: 'BOOL', 2: 'INTEGER', 3: 'DOUBLE', 4: 'STRING', 8: 'DOUBL
 ROS_OWN = {'use_sim_time', 'start_type_description_service'}
 
 
+#: The page with every parameter, and the README with the ones a user sets most.
+NODES_PAGE = REPO / 'docs' / 'nodes.md'
+README = REPO / 'README.md'
 #: Parameters this test sets at start (rclpy arguments, overrides): their declared value is
-#: not the default, which is checked by the README's text alone.
+#: not the default, which is checked by the table's text alone.
 SET_HERE = {'record', 'foxglove_port', 'bag'}
 #: Defaults the table gives in words, as a check of the declared value.
 WORDED_DEFAULTS = {
@@ -58,10 +62,11 @@ def _defaults(names: list[str], kind: str, text: str) -> dict[str, object]:
     return dict(zip(names, values))
 
 
-def _readme_table() -> dict[str, dict[str, tuple]]:
-    """{node: {parameter: (type, default, range or None, read-only column)}} from the README:
-    a range "A .. B" (with words after A or B) as (A, B), any other range text as None."""
-    text = REPO.joinpath('README.md').read_text()
+def _table(path=NODES_PAGE) -> dict[str, dict[str, tuple]]:
+    """{node: {parameter: (type, default, range or None, read-only column)}} from the table
+    under "Parameters" of ``path``: a range "A .. B" (with words after A or B) as (A, B), any
+    other range text as None."""
+    text = path.read_text()
     section = text[text.index('\n## Parameters\n'):].splitlines()
     first = next(i for i, line in enumerate(section) if line.startswith('|'))
     table_end = next((i for i, line in enumerate(section[first:]) if not line.startswith('|')),
@@ -127,10 +132,10 @@ def declared(tmp_path_factory):
 
 
 @pytest.mark.parametrize('node', NODES)
-def test_readme_lists_each_parameter_with_its_type_and_read_only_flag(declared, node):
-    table = _readme_table()[node]
+def test_the_nodes_page_lists_each_parameter_with_its_type_and_read_only_flag(declared, node):
+    table = _table()[node]
     assert set(table) == set(declared[node]), (
-        f'{node}: in the README only: {sorted(set(table) - set(declared[node]))}; declared '
+        f'{node}: in docs/nodes.md only: {sorted(set(table) - set(declared[node]))}; declared '
         f'only: {sorted(set(declared[node]) - set(table))}')
     for name, (kind, default, limits, read_only) in table.items():
         actual_type, actual_read_only, value, actual_limits = declared[node][name]
@@ -149,20 +154,32 @@ def test_readme_lists_each_parameter_with_its_type_and_read_only_flag(declared, 
             assert value == default, (node, name, value, default)
 
 
-def test_readme_types_are_the_ones_help_prints():
-    """The type column of the README's table is what each node's ``--help`` prints for it
+def test_the_tables_types_are_the_ones_help_prints():
+    """The type column of docs/nodes.md's table is what each node's ``--help`` prints for it
     (``wait_for_subscribers``: 'bool, integer or string[]'), without rclpy."""
     import importlib
 
     modules = {'trajectory': 'trajectory_node', 'kinematics': 'kinematics_node',
                'metrics': 'metrics_node', 'player': 'player_node', 'foxglove': 'foxglove_node'}
-    for node, table in _readme_table().items():
+    for node, table in _table().items():
         specs = importlib.import_module(f'swing_arm_ros.nodes.{modules[node]}').PARAMETERS
         printed = {spec.name: spec.type_name for spec in specs}
         for name, (kind, *_) in table.items():
             if name in printed:  # executor and input are shared specs, listed per node too
                 # the table gives an array's length (double[4], an RGBA colour); help does not
                 assert printed[name] == re.sub(r'\[\d+\]', '[]', kind), (node, name, kind)
+
+
+def test_the_readme_table_is_rows_of_the_nodes_page():
+    """Every parameter of the README's shorter table has the type, default, range and
+    read-only flag docs/nodes.md gives it (which the tests above hold to the nodes)."""
+    full, short = _table(NODES_PAGE), _table(README)
+    rows = [(node, name) for node in NODES for name in short[node]]
+    assert len(rows) >= 10, rows  # the table is there and read
+    for node, name in rows:
+        assert name in full[node], f'{node}: {name} is in the README only'
+        assert short[node][name] == full[node][name], (node, name, short[node][name],
+                                                       full[node][name])
 
 
 def test_report_help_takes_the_bags_the_readme_says(capsys):

@@ -195,7 +195,7 @@ def test_figures9_and_10_plot_the_metrics(csv_report, independent):
 
 
 
-#: The README's range-of-motion table (DH degrees) and Marler et al.'s discomfort as
+#: docs/dynamics.md's range-of-motion table (DH degrees) and Marler et al.'s discomfort as
 #: Abdel-Malek and Arora print it (G = 1e6, gamma 1), typed in here.
 RANGES_DEG = np.array([[-90, 130], [-60, 180], [0, 150], [-170, -10], [-70, 80], [-20, 30]])
 

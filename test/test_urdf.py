@@ -157,8 +157,8 @@ def test_other_arm_lengths_move_the_fixed_origins():
 
 
 #: The range of motion in DH degrees, q1..q6: the AAOS normal ranges (Norkin and White,
-#: Table A.1; shoulder adduction 40 deg) mapped onto the DH angles (README's range-of-motion
-#: table).
+#: Table A.1; shoulder adduction 40 deg) mapped onto the DH angles (docs/dynamics.md's
+#: range-of-motion table).
 RANGES_DEG = np.array([[-90, 130], [-60, 180], [0, 150], [-170, -10], [-70, 80], [-20, 30]])
 #: Human maxima (docs/urdf.md): torques in N m (adduction 48.0; flexion 89.9; elbow varus
 #: 67.6, Elliott et al. 2003; supination 16.2; wrist flexion 12.2 and radial deviation 11.0,

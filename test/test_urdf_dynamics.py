@@ -144,5 +144,5 @@ def test_out_of_range_flags_are_the_urdfs_limits_sample_by_sample(tmp_path, othe
     outside = expected.sum(axis=0)
     if narrow:  # every joint leaves its narrowed range at some samples, and not at others
         assert np.all(outside > 0) and np.all(outside < len(q)), outside
-    else:  # Table 2's q6 starts 25 deg past the range (README's range of motion section)
+    else:  # Table 2's q6 starts 25 deg past the range (docs/dynamics.md, Range of motion)
         assert outside[5] > 0 and expected[0, 5], outside
