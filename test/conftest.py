@@ -32,13 +32,13 @@ TABLE_2_TIMES_PRINTED = np.array([
 
 @pytest.fixture(scope='session')
 def forehand():
-    from swing_arm_ros.model.swing_file import load_swing
+    from swing_arm_ros.model.swing.swing_file import load_swing
     return load_swing(FOREHAND_CSV)
 
 
 @pytest.fixture(scope='session')
 def arm():
-    from swing_arm_ros.model.arm_model import ArmModel
+    from swing_arm_ros.model.arm.arm_model import ArmModel
     return ArmModel()
 
 

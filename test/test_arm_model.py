@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from swing_arm_ros.errors import ArmModelError
-from swing_arm_ros.model.arm_model import ArmModel, arm_model_from_mapping, load_arm_model
+from swing_arm_ros.model.arm.arm_model import ArmModel, arm_model_from_mapping, load_arm_model
 
 
 def test_defaults_are_the_papers(arm):

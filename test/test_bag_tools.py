@@ -28,7 +28,7 @@ from swing_arm_ros.bag.reader import (BagPlayback, read_messages, read_recorded_
 from swing_arm_ros.bag.writer import SwingBagWriter
 from swing_arm_ros.errors import BagError
 from swing_arm_ros.messages import cdr, topics
-from swing_arm_ros.model.kinematics import JOINT_NAMES, arm_kinematics
+from swing_arm_ros.model.arm.kinematics import JOINT_NAMES, arm_kinematics
 
 SAMPLE = REPO / 'bags' / 'sample_forehand'
 SAMPLE_MCAP = SAMPLE / 'sample_forehand_0.mcap'

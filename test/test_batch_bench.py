@@ -7,7 +7,7 @@ import pytest
 
 from swing_arm_ros.apps.bench.batch_bench import batch_benchmark, noisy_copies
 from swing_arm_ros.apps.bench.table import evaluate_targets, format_report, machine_info
-from swing_arm_ros.model.swing_file import load_swing
+from swing_arm_ros.model.swing.swing_file import load_swing
 
 from conftest import FOREHAND_CSV
 

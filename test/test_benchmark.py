@@ -16,8 +16,8 @@ from swing_arm_ros.apps import bench as benchmark
 from swing_arm_ros.apps.bench.model_bench import MODEL_ROWS, batched_matrix_fk
 from swing_arm_ros.apps.bench.timing import linear_fit
 from swing_arm_ros.apps.cli import main
-from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.kinematics import (arm_kinematics, joint_point_positions,
+from swing_arm_ros.model.arm.arm_model import ArmModel
+from swing_arm_ros.model.arm.kinematics import (arm_kinematics, joint_point_positions,
                                             rotation_to_quaternion)
 
 SIZES = (50, 400)

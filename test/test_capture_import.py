@@ -23,9 +23,9 @@ import yaml
 
 import capture_synth as cs
 from swing_arm_ros.apps.cli import main
-from swing_arm_ros.model.arm_model import load_arm_model
+from swing_arm_ros.model.arm.arm_model import load_arm_model
 from swing_arm_ros.model.capture import CaptureOptions, import_capture
-from swing_arm_ros.model.swing_file import load_swing
+from swing_arm_ros.model.swing.swing_file import load_swing
 
 RATE = 200.0
 TIMES = np.arange(101) / RATE

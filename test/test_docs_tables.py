@@ -35,7 +35,7 @@ from conftest import REPO
 sys.path.insert(0, str(REPO / 'test' / 'reference'))
 from make_pinocchio_rnea import pinocchio_arm  # noqa: E402
 
-from swing_arm_ros.model.arm_model import ArmModel  # noqa: E402  (the inertial data only)
+from swing_arm_ros.model.arm.arm_model import ArmModel  # noqa: E402  (the inertial data only)
 
 DOCS = REPO / 'docs'
 PERIOD = 0.0035

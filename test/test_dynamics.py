@@ -11,14 +11,14 @@ import pytest
 
 from conftest import REPO
 from swing_arm_ros.errors import ArmModelError
-from swing_arm_ros.model.arm_model import ArmModel, arm_model_from_mapping
-from swing_arm_ros.model.dynamics import (BLOCK, effort, inverse_dynamics, joint_loads,
+from swing_arm_ros.model.arm.arm_model import ArmModel, arm_model_from_mapping
+from swing_arm_ros.model.arm.dynamics import (BLOCK, effort, inverse_dynamics, joint_loads,
                                           joint_powers, split_work)
-from swing_arm_ros.model.inertia import (DE_LEVA_RADII, RACKET, check_inertia,
+from swing_arm_ros.model.arm.inertia import (DE_LEVA_RADII, RACKET, check_inertia,
                                          hand_racket_inertia)
-from swing_arm_ros.model.kinematics import arm_kinematics
-from swing_arm_ros.model.metrics import com_heights, swing_metrics
-from swing_arm_ros.model.trajectory import SplineTrajectory
+from swing_arm_ros.model.arm.kinematics import arm_kinematics
+from swing_arm_ros.model.costs.metrics import com_heights, swing_metrics
+from swing_arm_ros.model.swing.trajectory import SplineTrajectory
 
 REFERENCE = REPO / 'test' / 'reference' / 'pinocchio_rnea.json'
 ZERO = np.zeros(6)
@@ -301,7 +301,7 @@ def test_inertias_offsets_and_limits_round_trip_through_yaml(tmp_path):
                                                [-170, -10], [-70, 80], [-20, 30]])
     path = tmp_path / 'arm.yaml'
     path.write_text(yaml.safe_dump(arm.to_mapping()))
-    from swing_arm_ros.model.arm_model import load_arm_model
+    from swing_arm_ros.model.arm.arm_model import load_arm_model
     assert load_arm_model(path) == arm
     with pytest.raises(ArmModelError, match='joint_limits_deg\\[2\\]: the lower limit 150.0'):
         arm_model_from_mapping({'joint_limits_deg': [[-90, 130], [-60, 180], [150, 150],

@@ -20,7 +20,7 @@ from ros_processes import (BIN, START_TIMEOUT, SwingWatcher, TestNode, kill_left
                            start, wait_for)
 from swing_arm_ros.bag.reader import read_messages
 from swing_arm_ros.messages import cdr, topics
-from swing_arm_ros.model.kinematics import JOINT_NAMES
+from swing_arm_ros.model.arm.kinematics import JOINT_NAMES
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]  # every test here starts nodes: seconds each
 

@@ -20,7 +20,7 @@ from swing_arm_ros.apps.report import FIGURES
 from swing_arm_ros.apps.report.compare import swing_labels
 from swing_arm_ros.apps.report.compare_figures import COMPARE_FIGURES
 from swing_arm_ros.apps.report.series import load_series
-from swing_arm_ros.model.arm_model import ArmModel
+from swing_arm_ros.model.arm.arm_model import ArmModel
 
 OPTIMUM = REPO / 'test' / 'reference' / 'least_effort_forehand.csv'
 #: The smallest legend text that reads on an 800 x 500 PNG (matplotlib's 'small' at 10 pt).

@@ -17,8 +17,8 @@ from geometry_msgs.msg import Pose, PoseArray
 from sensor_msgs.msg import JointState
 
 from ros_processes import START_TIMEOUT, TestNode, ros_env, start
-from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.kinematics import JOINT_NAMES, arm_kinematics
+from swing_arm_ros.model.arm.arm_model import ArmModel
+from swing_arm_ros.model.arm.kinematics import JOINT_NAMES, arm_kinematics
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]  # every test here starts nodes: seconds each
 

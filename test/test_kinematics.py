@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from closed_forms import elbow_4b, racket_4d, wrist_4c
-from swing_arm_ros.model.kinematics import DH_TABLE_PRINTED, arm_kinematics
-from swing_arm_ros.model.trajectory import SplineTrajectory
+from swing_arm_ros.model.arm.kinematics import DH_TABLE_PRINTED, arm_kinematics
+from swing_arm_ros.model.swing.trajectory import SplineTrajectory
 
 
 @pytest.fixture(scope='module')

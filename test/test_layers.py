@@ -17,8 +17,8 @@ PACKAGE = REPO / 'swing_arm_ros'
 
 #: Layer of each top-level part of the package, lowest first; a module may import its own
 #: layer and those below.
-LAYERS = {'__init__': 0, 'errors': 0, 'defaults': 0, 'lifetime': 0, 'extras': 0, 'model': 1, 'messages': 2,
-          'bag': 3, 'nodes': 4, 'apps': 5}
+LAYERS = {'__init__': 0, 'errors': 0, 'defaults': 0, 'lifetime': 0, 'extras': 0, 'model': 1,
+          'messages': 2, 'bag': 3, 'nodes': 4, 'apps': 5}
 #: Third-party packages a layer must not import (a model that imports rclpy is not pure).
 FORBIDDEN = {
     'model': ('rclpy', 'rosbags', 'rcl_interfaces', 'sensor_msgs', 'geometry_msgs'),
@@ -87,6 +87,31 @@ def test_imports_point_down_only(name):
     assert not upward, f'{name} ({_part(name)}) imports a higher layer: {upward}'
 
 
+#: The model's own floors: its sub-packages by concept (and its top modules), lowest first.
+#: A model module imports its own part and parts of lower floors only: the swing and the arm
+#: stand side by side and know nothing of each other.
+MODEL_FLOORS = {'yaml_file': 0, 'swing': 1, 'arm': 1, 'costs': 2, 'optimization': 3,
+                'capture': 3, 'posture': 3, 'sampled_swing': 3, 'summary': 4}
+
+
+def _model_part(module: str) -> str | None:
+    parts = module.split('.')
+    return parts[2] if len(parts) > 2 and parts[1] == 'model' else None
+
+
+def test_every_part_of_the_model_has_a_floor():
+    assert {_model_part(m) for m in MODULES} - {None, '__init__'} == set(MODEL_FLOORS)
+
+
+@pytest.mark.parametrize('name', sorted(m for m in MODULES if _model_part(m)))
+def test_the_models_parts_import_their_own_and_lower_floors_only(name):
+    part = _model_part(name)
+    bad = [f'line {line}: {target}' for target, line in _imports(name, MODULES[name])
+           if target in MODULES and _model_part(target) not in (None, part)
+           and MODEL_FLOORS[_model_part(target)] >= MODEL_FLOORS[part]]
+    assert not bad, f'{name} ({part}) imports a part of its own floor or higher: {bad}'
+
+
 @pytest.mark.parametrize('name', sorted(MODULES))
 def test_lower_layers_import_no_ros_runtime(name):
     banned = FORBIDDEN.get(_part(name), ())
@@ -118,8 +143,9 @@ def test_no_import_circles():
 def test_the_layering_test_sees_a_circle_and_an_upward_import():
     """The checks above can fail: the graph of the package has edges where we know them."""
     graph = _graph()
-    assert 'swing_arm_ros.model.kinematics' in graph['swing_arm_ros.messages.cdr']
+    assert 'swing_arm_ros.model.arm.kinematics' in graph['swing_arm_ros.messages.cdr']
     assert 'swing_arm_ros.nodes.player_node' in graph['swing_arm_ros.apps.bag_commands']
+    assert 'swing_arm_ros.model.arm.dynamics' in graph['swing_arm_ros.model.costs.metrics']
 
 
 @pytest.mark.parametrize('name', sorted(MODULES))
@@ -170,5 +196,5 @@ def test_nodes_never_import_scipy(name):
 
 def test_the_scipy_walk_finds_scipy_where_it_is():
     assert _scipy_importers('swing_arm_ros.apps.cli')[-1].startswith('scipy')
-    assert _scipy_importers('swing_arm_ros.model.spline_basis') == [
-        'swing_arm_ros.model.spline_basis', 'scipy.interpolate']
+    assert _scipy_importers('swing_arm_ros.model.swing.spline_basis') == [
+        'swing_arm_ros.model.swing.spline_basis', 'scipy.interpolate']

@@ -21,11 +21,11 @@ from ros_processes import (FULL_DISCOVERY_WAIT, START_TIMEOUT, SwingWatcher, Tes
 from swing_arm_ros.apps.simulate import simulate
 from swing_arm_ros.bag.reader import read_messages
 from swing_arm_ros.messages import cdr, topics
-from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.dynamics import inverse_dynamics
-from swing_arm_ros.model.kinematics import JOINT_NAMES, arm_kinematics
-from swing_arm_ros.model.metrics import swing_metrics
-from swing_arm_ros.model.urdf import urdf_xml
+from swing_arm_ros.model.arm.arm_model import ArmModel
+from swing_arm_ros.model.arm.dynamics import inverse_dynamics
+from swing_arm_ros.model.arm.kinematics import JOINT_NAMES, arm_kinematics
+from swing_arm_ros.model.costs.metrics import swing_metrics
+from swing_arm_ros.model.arm.urdf import urdf_xml
 from tf_compose import tf_against_poses
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]  # every test here starts nodes: seconds each

@@ -8,7 +8,7 @@ import pytest
 from swing_arm_ros.messages import cdr
 from swing_arm_ros.messages.markers import MarkerStyle, arm_markers
 from swing_arm_ros.model.sampled_swing import sample_swing
-from swing_arm_ros.model.trajectory import SplineTrajectory, sample_times
+from swing_arm_ros.model.swing.trajectory import SplineTrajectory, sample_times
 
 
 @pytest.fixture(scope='module')

@@ -9,11 +9,11 @@ import pytest
 
 from closed_forms import TABLE_2_SPLINE, points_4abcd, speeds_by_differences
 from conftest import REPO, TABLE_2_DEG
-from swing_arm_ros.model.kinematics import arm_kinematics
-from swing_arm_ros.model.metrics import (com_heights, metric_names, potential_energy,
+from swing_arm_ros.model.arm.kinematics import arm_kinematics
+from swing_arm_ros.model.costs.metrics import (com_heights, metric_names, potential_energy,
                                          potential_energy_change, stress, swing_metrics)
 from swing_arm_ros.model.sampled_swing import sample_swing
-from swing_arm_ros.model.trajectory import SplineTrajectory, sample_times
+from swing_arm_ros.model.swing.trajectory import SplineTrajectory, sample_times
 
 # Table 2's first row by hand: |40 - 90|, |-35|, |20|, |-45|, |-40|, |-45| degrees.
 FIRST_ROW_DISPLACEMENT_DEG = np.array([50, 35, 20, 45, 40, 45])

@@ -15,16 +15,16 @@ from scipy.interpolate import CubicSpline
 
 from closed_forms import points_4abcd
 from swing_arm_ros.errors import OptimizationError
-from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.kinematics import arm_kinematics
-from swing_arm_ros.model.optimize import (SwingProblem, optimize_swing, peak_speed_time,
+from swing_arm_ros.model.arm.arm_model import ArmModel
+from swing_arm_ros.model.arm.kinematics import arm_kinematics
+from swing_arm_ros.model.optimization.optimize import (SwingProblem, optimize_swing, peak_speed_time,
                                           reachable_speed, recorded_impact)
-from swing_arm_ros.model.spline_basis import spline_basis, subdivided_times
-from swing_arm_ros.model.swing_constraints import (Bounds, KnotMap, SwingConstraints,
+from swing_arm_ros.model.swing.spline_basis import spline_basis, subdivided_times
+from swing_arm_ros.model.optimization.swing_constraints import (Bounds, KnotMap, SwingConstraints,
                                                    range_bounds)
-from swing_arm_ros.model.swing_costs import (KINDS, SwingCosts, cost_definitions, parse_cost,
+from swing_arm_ros.model.costs.swing_costs import (KINDS, SwingCosts, cost_definitions, parse_cost,
                                              sample_partials)
-from swing_arm_ros.model.trajectory import SplineTrajectory
+from swing_arm_ros.model.swing.trajectory import SplineTrajectory
 from urdf_peer import rnea_torques
 
 PERIOD = 0.0035
@@ -237,7 +237,7 @@ def test_the_smoothest_swing_does_not_hang_on_the_last_bits(forehand, arm, monke
     another spline solver rounds them) give the same optimum. Before the objective was
     rescaled where SLSQP stopped, these seeds stopped it at a cost of 14.4 (knots 0.078 rad
     off the line), SLSQP's ftol being absolute on the cost over its first value 1.3e8."""
-    import swing_arm_ros.model.optimize as optimize_module
+    import swing_arm_ros.model.optimization.optimize as optimize_module
     rng = np.random.default_rng(seed)
 
     def nudged(knot_times, times):

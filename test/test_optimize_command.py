@@ -144,7 +144,7 @@ def test_least_effort_swing_costs_less_effort(least_effort, arm):
     assert float(row.group(1)) == pytest.approx(recorded, rel=1e-3)
     assert float(row.group(2)) == pytest.approx(optimized, rel=1e-3)
     # every cost is in the table, before and after
-    from swing_arm_ros.model.swing_costs import cost_definitions
+    from swing_arm_ros.model.costs.swing_costs import cost_definitions
     for name in cost_definitions(arm):
         assert re.search(rf'^  {name}( \*)?\s', stdout, re.M), name
 
@@ -244,7 +244,7 @@ def test_an_unreachable_setting_found_by_the_solver_writes_nothing(tmp_path):
 
 def test_the_default_iteration_limit_is_the_models():
     from swing_arm_ros.apps.optimize import MAX_ITERATIONS
-    from swing_arm_ros.model import optimize
+    from swing_arm_ros.model.optimization import optimize
     assert MAX_ITERATIONS == optimize.MAX_ITERATIONS
 
 
@@ -277,7 +277,7 @@ def test_the_optimized_swing_runs_through_the_live_pipeline(tmp_path, least_effo
 def test_report_compares_two_swings(tmp_path, least_effort, arm):
     from swing_arm_ros.apps.report.compare_figures import COMPARE_FIGURES
     from swing_arm_ros.apps.simulate import simulate
-    from swing_arm_ros.model.swing_file import load_swing
+    from swing_arm_ros.model.swing.swing_file import load_swing
 
     out, _ = least_effort
     bag = tmp_path / 'optimum_bag'

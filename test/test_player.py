@@ -24,7 +24,7 @@ from swing_arm_ros.bag.reader import (BagPlayback, CorruptBagError, effective_qo
 from swing_arm_ros.bag.writer import SwingBagWriter
 from swing_arm_ros.errors import BagError
 from swing_arm_ros.messages import cdr, topics
-from swing_arm_ros.model.metrics import needs_accelerations
+from swing_arm_ros.model.costs.metrics import needs_accelerations
 
 SAMPLE = REPO / 'bags' / 'sample_forehand'
 #: What kinematics_node + metrics_node need to recompute everything (q, qd, qdd per sample),

@@ -15,12 +15,14 @@ from swing_arm_ros.messages import cdr, topics
 from swing_arm_ros.messages.markers import arm_markers_rosbags
 from swing_arm_ros.messages.streaming import JointSample, KinematicsStep, MetricsStep
 from swing_arm_ros.messages.transforms import RobotFrames, tf_message_rosbags
-from swing_arm_ros.model import dynamics, kinematics, metrics, posture, robot
-from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.dynamics import inverse_dynamics
-from swing_arm_ros.model.kinematics import arm_kinematics, point_motion, rotation_to_quaternion
-from swing_arm_ros.model.metrics import swing_metrics
-from swing_arm_ros.model.robot import joint_transforms
+from swing_arm_ros.model import posture
+from swing_arm_ros.model.arm import dynamics, kinematics, robot
+from swing_arm_ros.model.costs import metrics
+from swing_arm_ros.model.arm.arm_model import ArmModel
+from swing_arm_ros.model.arm.dynamics import inverse_dynamics
+from swing_arm_ros.model.arm.kinematics import arm_kinematics, point_motion, rotation_to_quaternion
+from swing_arm_ros.model.costs.metrics import swing_metrics
+from swing_arm_ros.model.arm.robot import joint_transforms
 
 RNG = np.random.default_rng(1414)
 COUNT = 200

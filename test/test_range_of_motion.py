@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from conftest import TABLE_2_DEG
-from swing_arm_ros.model.kinematics import arm_kinematics
-from swing_arm_ros.model.range_of_motion import (DISCOMFORT_G, NORMAL_RANGES_DEG,
+from swing_arm_ros.model.arm.kinematics import arm_kinematics
+from swing_arm_ros.model.arm.range_of_motion import (DISCOMFORT_G, NORMAL_RANGES_DEG,
                                                  clinical_angles_deg, dh_limits_deg, discomfort,
                                                  out_of_range_stretches, range_excess)
-from swing_arm_ros.model.trajectory import SplineTrajectory, sample_times
+from swing_arm_ros.model.swing.trajectory import SplineTrajectory, sample_times
 
 FORWARD, LEFT, UP = np.eye(3)
 

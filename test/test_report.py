@@ -22,7 +22,7 @@ from swing_arm_ros.apps.simulate import simulate
 from swing_arm_ros.bag.writer import SwingBagWriter
 from swing_arm_ros.errors import BagError, SwingArmError, SwingFileError
 from swing_arm_ros.messages import topics
-from swing_arm_ros.model.swing_file import SwingData
+from swing_arm_ros.model.swing.swing_file import SwingData
 
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 FIGURE_NAMES = [name for name, _, _ in FIGURES]

@@ -189,8 +189,8 @@ def test_racket_head_rim_lies_in_frame_7s_x_y_plane():
 def test_metrics_without_inverse_dynamics_values_give_no_dynamics_numbers():
     """A chain fed /joint_states alone has no accelerations, so every torque is NaN: info and
     the page then show the speeds and no dynamics (instead of failing on an all-NaN peak)."""
-    from swing_arm_ros.model.kinematics import JOINT_NAMES
-    from swing_arm_ros.model.metrics import SwingMetrics
+    from swing_arm_ros.model.arm.kinematics import JOINT_NAMES
+    from swing_arm_ros.model.costs.metrics import SwingMetrics
     from swing_arm_ros.model.summary import dynamics_numbers, format_dynamics
 
     names = tuple(f'{kind}_{j}' for kind in ('torque', 'power') for j in JOINT_NAMES)
@@ -415,7 +415,7 @@ def test_compare_page_shows_both_swings(driver, tmp_path_factory):
     from swing_arm_ros.apps.report.compare import swing_labels
     from swing_arm_ros.apps.report.html_page import write_compare_page
     from swing_arm_ros.apps.report.series import load_series
-    from swing_arm_ros.model.arm_model import ArmModel
+    from swing_arm_ros.model.arm.arm_model import ArmModel
 
     out = tmp_path_factory.mktemp('compare_html')
     first, second = load_series(SAMPLE_BAG, ArmModel()), load_series(FOREHAND_CSV, ArmModel())

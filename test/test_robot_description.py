@@ -9,8 +9,8 @@ import pytest
 from ros_processes import TestNode, ros_env, start, wait_for
 from swing_arm_ros.messages import topics
 from swing_arm_ros.apps.cli import main
-from swing_arm_ros.model.arm_model import load_arm_model
-from swing_arm_ros.model.urdf import urdf_xml
+from swing_arm_ros.model.arm.arm_model import load_arm_model
+from swing_arm_ros.model.arm.urdf import urdf_xml
 
 pytestmark = pytest.mark.ros
 

@@ -7,7 +7,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from swing_arm_ros.model.sample_schedule import SampleSchedule
+from swing_arm_ros.model.swing.sample_schedule import SampleSchedule
 
 
 @pytest.mark.parametrize('speed', [1.0, 0.1, 3.0, 0.37])

@@ -14,9 +14,9 @@ from bag_checks import assert_bag_offers_what_the_graph_showed
 from conftest import FOREHAND_CSV
 from swing_arm_ros.apps.simulate import simulate
 from swing_arm_ros.messages import cdr, topics
-from swing_arm_ros.model.dynamics import inverse_dynamics
-from swing_arm_ros.model.kinematics import JOINT_NAMES
-from swing_arm_ros.model.metrics import metric_names
+from swing_arm_ros.model.arm.dynamics import inverse_dynamics
+from swing_arm_ros.model.arm.kinematics import JOINT_NAMES
+from swing_arm_ros.model.costs.metrics import metric_names
 from swing_arm_ros.model.sampled_swing import POINT_MOTION_NAMES
 
 

@@ -48,7 +48,7 @@ def test_warming_up_changes_no_state_and_no_output():
     from swing_arm_ros.messages.streaming import (JointSample, KinematicsStep, MetricsStep,
                                                   sample_from_trajectory, warm_up)
     from swing_arm_ros.messages.transforms import RobotFrames
-    from swing_arm_ros.model.arm_model import ArmModel
+    from swing_arm_ros.model.arm.arm_model import ArmModel
 
     arm = ArmModel(upper_arm_length=0.29)
     rng = np.random.default_rng(7)

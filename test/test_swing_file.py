@@ -10,7 +10,7 @@ import pytest
 
 from conftest import FOREHAND_CSV, TABLE_2_DEG, TABLE_2_TIMES_PRINTED
 from swing_arm_ros.errors import SwingFileError
-from swing_arm_ros.model.swing_file import load_swing, parse_swing
+from swing_arm_ros.model.swing.swing_file import load_swing, parse_swing
 
 HEADER = 'time_s,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg'
 GOOD_ROWS = ['0,40,-35,20,-45,-40,-45', '0.1,42,-30,15,-43,-45,-38',
@@ -154,13 +154,13 @@ def test_a_hundred_thousand_rows_load_and_sample(tmp_path):
     swing = load_swing(path)
     assert swing.angles_deg.shape == (n, 6)
     np.testing.assert_allclose(swing.angles_deg[-1], q[-1], atol=1e-6)
-    from swing_arm_ros.model.trajectory import SplineTrajectory
+    from swing_arm_ros.model.swing.trajectory import SplineTrajectory
     spline = SplineTrajectory.from_swing(swing)
     np.testing.assert_allclose(np.rad2deg(spline.positions(t[12345])), q[12345], atol=1e-6)
 
 
 def test_write_swing_reads_back_exactly(tmp_path, forehand):
-    from swing_arm_ros.model.swing_file import write_swing
+    from swing_arm_ros.model.swing.swing_file import write_swing
 
     path = tmp_path / 'copy.csv'
     write_swing(path, forehand, comment='Table 2 of Oh et al.\nangles in degrees')

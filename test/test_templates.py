@@ -13,10 +13,10 @@ from swing_arm_ros.messages.streaming import (InvalidSample, decode_joint_sample
                                               decode_pose_points, sample_from_joint_state,
                                               sample_from_trajectory)
 from swing_arm_ros.messages.templates import CdrTemplate, LayoutError, Slot
-from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.metrics import metric_names
-from swing_arm_ros.model.kinematics import JOINT_NAMES, POINT_MOTION_NAMES
-from swing_arm_ros.model.trajectory import SplineTrajectory, sample_times
+from swing_arm_ros.model.arm.arm_model import ArmModel
+from swing_arm_ros.model.costs.metrics import metric_names
+from swing_arm_ros.model.arm.kinematics import JOINT_NAMES, POINT_MOTION_NAMES
+from swing_arm_ros.model.swing.trajectory import SplineTrajectory, sample_times
 
 RNG = np.random.default_rng(14)
 
@@ -188,8 +188,8 @@ def test_trajectory_step_equals_the_single_sample_path(forehand, loop, block):
     sample, the bytes of the N = 1 path (the spline at one time, RNEA on floats) to 1e-12,
     over block edges, passes of a looping swing and a changed start and arm."""
     from swing_arm_ros.messages.streaming import TrajectoryStep
-    from swing_arm_ros.model.dynamics import posture_dynamics
-    from swing_arm_ros.model.sample_schedule import SampleSchedule
+    from swing_arm_ros.model.arm.dynamics import posture_dynamics
+    from swing_arm_ros.model.swing.sample_schedule import SampleSchedule
 
     trajectory = SplineTrajectory.from_swing(forehand)
     count = len(sample_times(trajectory.start, trajectory.end, 0.0035))
@@ -226,7 +226,7 @@ def test_trajectory_step_gives_the_bytes_swing_arm_simulate_writes(forehand):
     """The live trajectory node's messages equal, byte for byte, the ones simulate builds
     sample by sample from the whole swing (sample_swing: spline, inverse dynamics)."""
     from swing_arm_ros.messages.streaming import TrajectoryStep
-    from swing_arm_ros.model.sample_schedule import SampleSchedule
+    from swing_arm_ros.model.swing.sample_schedule import SampleSchedule
     from swing_arm_ros.model.sampled_swing import sample_swing
 
     arm = ArmModel()

@@ -7,7 +7,7 @@ import pytest
 
 from closed_forms import TABLE_2_TIMES, least_squares_polynomial
 from conftest import TABLE_2_DEG
-from swing_arm_ros.model.trajectory import SplineTrajectory, fit_polynomial, sample_times
+from swing_arm_ros.model.swing.trajectory import SplineTrajectory, fit_polynomial, sample_times
 
 
 @pytest.fixture(scope='module')
@@ -94,7 +94,7 @@ def test_spline_equals_scipys_not_a_knot_cubic(rng, count):
     # knots, between them and beyond both ends, for 1, 6 and K columns of values.
     from scipy.interpolate import CubicSpline
 
-    from swing_arm_ros.model.cubic_spline import not_a_knot_spline
+    from swing_arm_ros.model.swing.cubic_spline import not_a_knot_spline
     x = _uneven_knots(rng, count)
     times = np.concatenate([x, rng.uniform(x[0] - 1.0, x[-1] + 1.0, 300)])
     for values in (rng.normal(size=count), rng.normal(size=(count, 6)), np.eye(count)):
@@ -119,7 +119,7 @@ def test_spline_of_table_2_equals_scipys_to_1e_12(spline, forehand):
 
 
 def test_spline_refuses_knots_it_cannot_interpolate():
-    from swing_arm_ros.model.cubic_spline import not_a_knot_spline
+    from swing_arm_ros.model.swing.cubic_spline import not_a_knot_spline
     for times, values, message in (([0.0], [1.0], 'at least 2'),
                                    ([0.0, 1.0, 1.0, 2.0], np.zeros(4), 'strictly increasing'),
                                    ([0.0, np.nan, 2.0], np.zeros(3), 'strictly increasing'),

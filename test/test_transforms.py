@@ -10,9 +10,9 @@ from swing_arm_ros.apps.simulate import simulate
 from swing_arm_ros.bag.reader import read_messages
 from swing_arm_ros.messages import cdr, topics
 from swing_arm_ros.messages.transforms import tf_message, tf_message_rosbags
-from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.robot import JointFrames, joint_transforms, static_transforms
-from swing_arm_ros.model.urdf import urdf_xml
+from swing_arm_ros.model.arm.arm_model import ArmModel
+from swing_arm_ros.model.arm.robot import JointFrames, joint_transforms, static_transforms
+from swing_arm_ros.model.arm.urdf import urdf_xml
 from tf_compose import tf_against_poses
 
 START_NS = 1_700_000_000_123_456_789

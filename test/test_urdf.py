@@ -18,12 +18,12 @@ import pinocchio as pin
 import pytest
 
 from conftest import REPO
-from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.kinematics import (DH_TABLE, JOINT_NAMES, POINT_NAMES, arm_kinematics,
+from swing_arm_ros.model.arm.arm_model import ArmModel
+from swing_arm_ros.model.arm.kinematics import (DH_TABLE, JOINT_NAMES, POINT_NAMES, arm_kinematics,
                                             dh_transform)
-from swing_arm_ros.model.robot import (DH_FRAME_LINKS, joint_transforms, robot_joints,
+from swing_arm_ros.model.arm.robot import (DH_FRAME_LINKS, joint_transforms, robot_joints,
                                        rpy_matrix, static_transforms)
-from swing_arm_ros.model.urdf import JointLimit, LinkInertial, urdf_xml
+from swing_arm_ros.model.arm.urdf import JointLimit, LinkInertial, urdf_xml
 
 SHIPPED = REPO / 'urdf' / 'swing_arm.urdf'
 POSTURES = 1000

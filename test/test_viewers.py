@@ -21,8 +21,8 @@ from swing_arm_ros.defaults import DEFAULT_DISCOVERY_WAIT
 from swing_arm_ros.bag.reader import read_messages
 from swing_arm_ros.errors import ArmModelError
 from swing_arm_ros.messages import topics
-from swing_arm_ros.model.arm_model import ArmModel
-from swing_arm_ros.model.urdf import urdf_xml
+from swing_arm_ros.model.arm.arm_model import ArmModel
+from swing_arm_ros.model.arm.urdf import urdf_xml
 
 RVIZ = REPO / 'rviz' / 'swing_arm.rviz'
 LAYOUT = REPO / 'foxglove' / 'swing_arm.json'

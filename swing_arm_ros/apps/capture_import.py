@@ -16,10 +16,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterator
 
 from ..errors import CaptureError
-from ..model.arm_model import ArmModel, load_arm_model
+from ..model.arm.arm_model import ArmModel, load_arm_model
 from ..model.capture.gaps import DEFAULT_MAX_GAP
 from ..model.capture.markers import DEFAULT_POOR_FIT, DEFAULT_SHOULDER_OFFSET, is_capture
-from ..model.swing_file import SwingData, load_swing, write_swing
+from ..model.swing.swing_file import SwingData, load_swing, write_swing
 from .arguments import positive_float
 
 if TYPE_CHECKING:

@@ -15,9 +15,9 @@ import json
 import sys
 
 from ..messages import topics
-from ..model.arm_model import ArmModel
-from ..model.kinematics import JOINT_NAMES
-from ..model.metrics import metric_names
+from ..model.arm.arm_model import ArmModel
+from ..model.arm.kinematics import JOINT_NAMES
+from ..model.costs.metrics import metric_names
 from ..model.sampled_swing import POINT_MOTION_NAMES
 
 SPEEDS = ('racket_centre_speed', 'wrist_speed', 'elbow_speed')

@@ -19,8 +19,8 @@ from ..errors import SwingArmError
 from ..messages import topics
 from ..messages.streaming import InvalidSample, decode_joint_sample, sample_from_joint_state
 from ..messages.transforms import RobotFrames
-from ..model.arm_model import ArmModel
-from ..model.kinematics import JOINT_NAMES
+from ..model.arm.arm_model import ArmModel
+from ..model.arm.kinematics import JOINT_NAMES
 from ..nodes.foxglove_relay import (DEFAULT_HOST, DEFAULT_PORT, FoxgloveRelay, bag_topics,
                                     parse_address, pipeline_topics)
 

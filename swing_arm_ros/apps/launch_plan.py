@@ -17,8 +17,8 @@ from typing import Any, Callable
 import yaml
 
 from ..errors import ArmModelError
-from ..model.arm_model import ArmModel, arm_model_from_mapping
-from ..model.urdf import urdf_xml
+from ..model.arm.arm_model import ArmModel, arm_model_from_mapping
+from ..model.arm.urdf import urdf_xml
 
 #: The launch flags' words, as launch's IfCondition reads them.
 _TRUE, _FALSE = ('true', '1'), ('false', '0')

@@ -1,5 +1,5 @@
 """``swing-arm optimize``: the optimized swing of a swing file
-(:mod:`swing_arm_ros.model.optimize`).
+(:mod:`swing_arm_ros.model.optimization.optimize`).
 
 Reads a swing file, finds the knots that minimize a per-swing cost (or a weighted sum of
 them) under the impact, range-of-motion and optional speed and torque bounds, writes them
@@ -68,7 +68,7 @@ def _check_out_path(out: Path, swing_csv: Path) -> None:
 def write_swing_atomically(path: Path, swing: Any, comment: str) -> None:
     """Write the swing file next to ``path`` and rename it into place: a failure leaves
     nothing (no partial file)."""
-    from ..model.swing_file import write_swing
+    from ..model.swing.swing_file import write_swing
 
     handle, temporary = tempfile.mkstemp(prefix=f'.{path.name}.', dir=path.parent or '.')
     os.close(handle)
@@ -119,7 +119,7 @@ class OptimizeRun:
 
     def write(self, out: Path) -> None:
         """The optimized swing file (same times as the source), written atomically."""
-        from ..model.swing_file import SwingData
+        from ..model.swing.swing_file import SwingData
         from .optimize_table import file_comment
 
         comment = file_comment(swing=self.swing, problem=self.problem, before=self.before,
@@ -135,11 +135,12 @@ def run_optimization(swing: Any, arm: Any, *, cost_text: str, impact_time: float
                      progress: Any = None) -> OptimizeRun:
     """Optimize a loaded swing as the command does (``max_torque``/``max_joint_speed``: the
     command's text, one value or six). Raises OptimizationError."""
-    from ..model.optimize import COST_PERIOD, SwingProblem, optimize_swing, recorded_impact
-    from ..model.swing_check import evaluate_swing
-    from ..model.swing_constraints import Bounds
-    from ..model.swing_costs import parse_cost
-    from ..model.trajectory import SplineTrajectory
+    from ..model.costs.swing_costs import parse_cost
+    from ..model.optimization.optimize import (COST_PERIOD, SwingProblem, optimize_swing,
+                                               recorded_impact)
+    from ..model.optimization.swing_check import evaluate_swing
+    from ..model.optimization.swing_constraints import Bounds
+    from ..model.swing.trajectory import SplineTrajectory
 
     weights = parse_cost(cost_text, arm)
     torque = per_joint(max_torque, '--max-torque', 'N m') if max_torque else None
@@ -161,9 +162,9 @@ def run_optimization(swing: Any, arm: Any, *, cost_text: str, impact_time: float
 
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
-    from ..model.arm_model import ArmModel, load_arm_model
-    from ..model.swing_costs import parse_cost
-    from ..model.swing_file import load_swing
+    from ..model.arm.arm_model import ArmModel, load_arm_model
+    from ..model.costs.swing_costs import parse_cost
+    from ..model.swing.swing_file import load_swing
 
     swing = load_swing(args.swing_csv)
     for warning in swing.warnings:

@@ -39,9 +39,9 @@ def _cost_label(cost_text: str, weights: dict[str, float]) -> str:
 def format_optimization(*, swing: Any, arm: Any, problem: Any, result: Any, before: Any,
                         after: Any, cost_text: str, impact_given: bool) -> list[str]:
     """The printed table (see the module docstring)."""
-    from ..model.kinematics import JOINT_NAMES
-    from ..model.swing_costs import cost_definitions
-    from ..model.swing_check import FINE_STEP
+    from ..model.arm.kinematics import JOINT_NAMES
+    from ..model.costs.swing_costs import cost_definitions
+    from ..model.optimization.swing_check import FINE_STEP
 
     weights = dict(problem.cost_weights)
     impact = problem.bounds.impact

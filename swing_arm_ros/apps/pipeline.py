@@ -32,7 +32,7 @@ from ..errors import BagError, SwingArmError
 from ..extras import require_extra
 from ..lifetime import child_environment
 from ..messages.topics import SAMPLE_TOPICS, namespaced
-from ..model.swing_file import load_swing
+from ..model.swing.swing_file import load_swing
 from ..nodes import parameter_arguments, read_stats, stats_environment
 from .arguments import positive_float, seconds
 from .foxglove_view import (FOXGLOVE_START_DELAY, add_foxglove_argument, foxglove_lines,
@@ -303,7 +303,6 @@ def run_nodes(swing_csv: Path, bag: Path, *, sample_period: float = DEFAULT_SAMP
 def _cmd_pipeline(args: argparse.Namespace) -> int:
     from ..bag.writer import timestamped_bag_path
     from ..model.summary import format_swing
-
     from .capture_import import pipeline_inputs
 
     if args.foxglove is not None:

@@ -21,12 +21,12 @@ from ..defaults import DEFAULT_SAMPLE_PERIOD, default_swing_path
 from ..messages import cdr, topics
 from ..messages.markers import MarkerStyle, arm_markers
 from ..messages.transforms import RobotFrames
-from ..model.arm_model import ArmModel
-from ..model.metrics import metric_names
-from ..model.sample_schedule import SampleSchedule
+from ..model.arm.arm_model import ArmModel
+from ..model.costs.metrics import metric_names
 from ..model.sampled_swing import POINT_MOTION_NAMES, SampledSwing, sample_swing
-from ..model.swing_file import SwingData
-from ..model.trajectory import SplineTrajectory, sample_times
+from ..model.swing.sample_schedule import SampleSchedule
+from ..model.swing.swing_file import SwingData
+from ..model.swing.trajectory import SplineTrajectory, sample_times
 from .arguments import positive_float
 
 #: The paper's Figure 7 spacing: 100 marks over 0.35 s.
@@ -107,7 +107,7 @@ def simulate(swing: SwingData, bag_path: Path, *, arm: ArmModel | None = None,
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from ..bag.writer import bag_format_options, timestamped_bag_path
-    from ..model.arm_model import ArmModel, load_arm_model
+    from ..model.arm.arm_model import ArmModel, load_arm_model
     from ..model.summary import format_counts, format_swing
     from .capture_import import swing_or_capture
 

@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SwingArmError
-from ..model.arm_model import ArmModel, load_arm_model
-from ..model.urdf import urdf_xml
+from ..model.arm.arm_model import ArmModel, load_arm_model
+from ..model.arm.urdf import urdf_xml
 
 
 def write_text_file(path: Path, text: str) -> None:

@@ -27,7 +27,7 @@ from rosbags.rosbag2 import Reader
 
 from ..errors import BagError
 from ..messages import cdr, topics
-from ..model.metrics import SwingMetrics
+from ..model.costs.metrics import SwingMetrics
 
 
 class CorruptBagError(BagError):

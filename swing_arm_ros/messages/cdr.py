@@ -19,7 +19,7 @@ from typing import Any, Sequence
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
-from ..model.kinematics import JOINT_NAMES
+from ..model.arm.kinematics import JOINT_NAMES
 from .templates import CdrTemplate, Slot
 from .topics import JOINT_TRAJECTORY as _JOINT_TRAJECTORY_TOPIC
 from .topics import TOPIC_BY_NAME, WORLD_FRAME

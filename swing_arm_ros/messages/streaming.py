@@ -13,9 +13,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..model.arm_model import ArmModel
-from ..model.kinematics import JOINT_NAMES, POINT_MOTION_NAMES
-from ..model.metrics import metric_names
+from ..model.arm.arm_model import ArmModel
+from ..model.arm.kinematics import JOINT_NAMES, POINT_MOTION_NAMES
+from ..model.costs.metrics import metric_names
 from ..model.posture import posture_kinematics, posture_metrics
 from . import cdr, topics
 from .markers import MarkerStyle, arm_markers
@@ -211,7 +211,7 @@ class TrajectoryStep:
 
     def prepare(self, first: int, start_ns: int = 0) -> None:
         """Compute the block of samples from ``first`` (stamps from ``start_ns``)."""
-        from ..model.dynamics import inverse_dynamics
+        from ..model.arm.dynamics import inverse_dynamics
 
         count = self.block
         total = self.schedule.total

@@ -27,7 +27,7 @@ Latched (transient local, a late subscriber still gets them):
 /swing/end (std_msgs/msg/UInt32: the number of samples published, sent once when a
 non-looping swing ends).
 
-The arm as a robot (see :mod:`swing_arm_ros.model.robot`): /robot_description
+The arm as a robot (see :mod:`swing_arm_ros.model.arm.robot`): /robot_description
 (std_msgs/msg/String, latched: the URDF, as robot_state_publisher offers it), /tf
 (tf2_msgs/msg/TFMessage, per sample: the six revolute joints' transforms, stamped with the
 sample's stamp) and /tf_static (latched: the fixed joints' transforms), with tf2_ros's QoS

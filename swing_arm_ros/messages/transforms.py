@@ -1,10 +1,10 @@
 """The arm as a robot on the wire: /robot_description, /tf and /tf_static as CDR bytes.
 
 /tf holds, per sample, the revolute joints' parent-to-child transforms of
-:func:`~swing_arm_ros.model.robot.joint_transforms` (what robot_state_publisher would
+:func:`~swing_arm_ros.model.arm.robot.joint_transforms` (what robot_state_publisher would
 publish from /joint_states and our URDF), stamped with the sample's stamp; /tf_static the
 fixed joints' (shoulder height and base rotation, l1 to the elbow, l3 to the racket
-centre). /robot_description is the URDF of :func:`~swing_arm_ros.model.urdf.urdf_xml`.
+centre). /robot_description is the URDF of :func:`~swing_arm_ros.model.arm.urdf.urdf_xml`.
 No tf2_msgs needed: /tf_static and /robot_description are serialized with rosbags'
 typestore like every other message here; /tf, one per sample, filled into a frame that
 rosbags' serializer made (:mod:`.templates`; a few microseconds instead of rosbags' 70 for six
@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from ..model.arm_model import ArmModel
+from ..model.arm.arm_model import ArmModel
+from ..model.arm.robot import JointFrames, joint_transforms, static_transforms
+from ..model.arm.urdf import urdf_xml
 from ..model.posture import posture_joint_transforms
-from ..model.robot import JointFrames, joint_transforms, static_transforms
-from ..model.urdf import urdf_xml
 from .cdr import TYPESTORE, header
 from .templates import CdrTemplate, Slot
 

@@ -22,13 +22,14 @@ from __future__ import annotations
 
 import struct
 
-from . import dynamics, kinematics, metrics, robot
-from .arm_model import ArmModel
-from .dynamics import LINK_FRAMES, PostureDynamics
-from .kinematics import ORIGIN_FRAMES, POINT_FRAMES, PostureKinematics
-from .metrics import MetricConstants
-from .range_of_motion import (_PENALTY_PHASE, _PENALTY_POWER, _PENALTY_SLOPE, DISCOMFORT_G,
-                              DISCOMFORT_JOINT_WEIGHTS, RANGE_TOLERANCE_RAD)
+from .arm import dynamics, kinematics, robot
+from .arm.arm_model import ArmModel
+from .arm.dynamics import LINK_FRAMES, PostureDynamics
+from .arm.kinematics import ORIGIN_FRAMES, POINT_FRAMES, PostureKinematics
+from .arm.range_of_motion import (_PENALTY_PHASE, _PENALTY_POWER, _PENALTY_SLOPE, DISCOMFORT_G,
+                                  DISCOMFORT_JOINT_WEIGHTS, RANGE_TOLERANCE_RAD)
+from .costs import metrics
+from .costs.metrics import MetricConstants
 
 try:
     from . import _posture

@@ -11,13 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arm_model import ArmModel
-from .dynamics import ArmDynamics, inverse_dynamics
+from .arm.arm_model import ArmModel
+from .arm.dynamics import ArmDynamics, inverse_dynamics
 # POINT_MOTION_NAMES and point_motion moved to .kinematics; still importable from here.
-from .kinematics import (MOVING_POINTS, POINT_MOTION_NAMES, ArmKinematics,  # noqa: F401
-                         arm_kinematics, point_motion)
-from .metrics import SwingMetrics, swing_metrics
-from .trajectory import JointSamples, SplineTrajectory
+from .arm.kinematics import (MOVING_POINTS, POINT_MOTION_NAMES, ArmKinematics,  # noqa: F401
+                             arm_kinematics, point_motion)
+from .costs.metrics import SwingMetrics, swing_metrics
+from .swing.trajectory import JointSamples, SplineTrajectory
 
 
 @dataclass(frozen=True)

@@ -8,10 +8,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .dynamics import joint_loads
-from .kinematics import JOINT_NAMES
-from .metrics import SwingMetrics, potential_energy_change_rate
-from .range_of_motion import out_of_range_stretches
+from .arm.dynamics import joint_loads
+from .arm.kinematics import JOINT_NAMES
+from .arm.range_of_motion import out_of_range_stretches
+from .costs.metrics import SwingMetrics, potential_energy_change_rate
 from .sampled_swing import peak_speeds
 
 

@@ -29,7 +29,7 @@ from ..messages.markers import MarkerStyle
 from ..messages.streaming import (InvalidSample, KinematicsStep, StampGuard, decode_joint_sample,
                                   warm_up)
 from ..messages.transforms import RobotFrames
-from ..model.urdf import urdf_xml
+from ..model.arm.urdf import urdf_xml
 from .parameters import ParameterSpec
 from .ros_adapter import (ARM_FILE_PARAMETER, EXECUTOR_PARAMETER, INPUT_PARAMETER, ArmParameters,
                           NodeDiagnostics, arm_parameter_specs, create_raw_subscription,

@@ -30,7 +30,7 @@ from ..errors import SwingArmError
 from ..lifetime import die_with_parent
 from ..messages.streaming import JOINT_INPUTS
 from ..messages.topics import TOPIC_BY_NAME, TopicSpec
-from ..model.arm_model import ArmModel, load_arm_model
+from ..model.arm.arm_model import ArmModel, load_arm_model
 from . import PARAMETER_NAMES, STATS_FILE_ENV, STATS_PREFIX
 from .command_line import params_file_problem, ros_arguments_error, unknown_arguments
 from .parameters import ParameterSpec, format_help, program_name, wants_help
@@ -180,7 +180,7 @@ def arm_parameter_specs(names: Iterable[str] = ARM_SCALARS,
 class ArmParameters:
     """Declares the arm's parameters on a node and keeps a validated ArmModel in sync.
 
-    ``arm_file`` (a YAML file, see :func:`~swing_arm_ros.model.arm_model.load_arm_model`) gives the
+    ``arm_file`` (a YAML file, see :func:`~swing_arm_ros.model.arm.arm_model.load_arm_model`) gives the
     base values, including the weight sets (without it: ``base``, else the paper's arm); each
     scalar of ArmModel is also its own parameter and wins over the file. A change that makes
     the arm invalid (a negative length, a fraction above 1) is rejected with the reason and

@@ -8,7 +8,7 @@ the latched /swing/end. Topic names are relative: ``__ns:=/left`` puts them unde
 
 Each sample's stamp is the time the arm is in that state, ``start + (t - t0) /
 playback_speed`` on the node clock (sim time with ``use_sim_time``), from
-:class:`~swing_arm_ros.model.sample_schedule.SampleSchedule`: the timer is re-armed for the
+:class:`~swing_arm_ros.model.swing.sample_schedule.SampleSchedule`: the timer is re-armed for the
 next due sample, and a late tick publishes every due sample at once with its own stamp, so
 the swing never drifts. How late each went out is measured apart (``/diagnostics``, stats).
 
@@ -37,10 +37,10 @@ from ..errors import SwingArmError, SwingFileError
 from ..messages import cdr, topics
 from ..messages.streaming import LatenessStats, TrajectoryStep
 from ..messages.topics import namespaced
-from ..model.arm_model import load_arm_model
-from ..model.sample_schedule import SampleSchedule
-from ..model.swing_file import load_swing
-from ..model.trajectory import SplineTrajectory, sample_times
+from ..model.arm.arm_model import load_arm_model
+from ..model.swing.sample_schedule import SampleSchedule
+from ..model.swing.swing_file import load_swing
+from ..model.swing.trajectory import SplineTrajectory, sample_times
 from .parameters import ParameterSpec, declare_parameters
 from .ros_adapter import (ARM_FILE_PARAMETER, EXECUTOR_PARAMETER, ArmParameters, NodeDiagnostics,
                           NodeTime, StartGate, arm_parameter_specs, create_topic_publisher,
@@ -120,7 +120,7 @@ def _subscriber_condition(value: Any) -> tuple[str, Any]:
 
 
 class TrajectoryNode:
-    """The ROS side of :class:`~swing_arm_ros.model.trajectory.SplineTrajectory`."""
+    """The ROS side of :class:`~swing_arm_ros.model.swing.trajectory.SplineTrajectory`."""
 
     def __init__(self, *, node_name: str = 'trajectory_node') -> None:
         self.node = node = Node(node_name)

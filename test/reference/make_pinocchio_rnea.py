@@ -1,5 +1,5 @@
 """Write test/reference/pinocchio_rnea.json: Pinocchio's RNEA of the arm, the peer of
-swing_arm_ros.model.dynamics, for test/test_dynamics.py.
+swing_arm_ros.model.arm.dynamics, for test/test_dynamics.py.
 
 Its answers are kept here with the script that made them (Pinocchio 4.1, PyPI ``pin``, in
 requirements.txt): a model built by hand, apart from the URDF, whose own RNEA
@@ -29,10 +29,10 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
 from swing_arm_ros.defaults import default_swing_path  # noqa: E402
-from swing_arm_ros.model.arm_model import ArmModel  # noqa: E402
-from swing_arm_ros.model.kinematics import DH_TABLE  # noqa: E402
-from swing_arm_ros.model.swing_file import load_swing  # noqa: E402
-from swing_arm_ros.model.trajectory import SplineTrajectory  # noqa: E402
+from swing_arm_ros.model.arm.arm_model import ArmModel  # noqa: E402
+from swing_arm_ros.model.arm.kinematics import DH_TABLE  # noqa: E402
+from swing_arm_ros.model.swing.swing_file import load_swing  # noqa: E402
+from swing_arm_ros.model.swing.trajectory import SplineTrajectory  # noqa: E402
 
 OUT = Path(__file__).with_name('pinocchio_rnea.json')
 #: The DH frame each link is attached to, by the row whose tail ends in that frame.

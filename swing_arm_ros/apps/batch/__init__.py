@@ -51,8 +51,8 @@ def optimization_grid(args: argparse.Namespace) -> list[OptimizationSpec]:
     """Every combination of the ``--optimize`` costs, ``--racket-speed`` values and
     ``--max-torque`` bounds (none of the latter two: the recorded speed, no torque bound).
     Each cost and bound is checked here, before any work."""
-    from ...model.arm_model import ArmModel
-    from ...model.swing_costs import parse_cost
+    from ...model.arm.arm_model import ArmModel
+    from ...model.costs.swing_costs import parse_cost
     from ..optimize import per_joint
 
     if not args.optimize:
@@ -117,7 +117,7 @@ def _command_text(args: argparse.Namespace) -> str:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from ...model.arm_model import ArmModel, load_arm_model
+    from ...model.arm.arm_model import ArmModel, load_arm_model
 
     require_extra('batch', 'swing-arm batch')
 

@@ -17,7 +17,6 @@ from typing import Any, Sequence
 from ...errors import SwingArmError
 
 
-
 class BatchError(SwingArmError):
     """A batch that cannot start: no inputs, a bad option, an output that cannot be written,
     no scheduler."""
@@ -79,7 +78,7 @@ def read_input(path: Path) -> bytes | None:
 
 
 def load_input(trial: TrialInput, arm: Any) -> tuple[Any, Any]:
-    """The swing of one input (a :class:`~swing_arm_ros.model.swing_file.SwingData`) and the
+    """The swing of one input (a :class:`~swing_arm_ros.model.swing.swing_file.SwingData`) and the
     arm to run it with, from its bytes or its path, whatever the file's kind: a swing file
     runs with ``arm``; a motion capture (.c3d, .trc) goes through ``swing-arm import``'s
     code (:func:`~swing_arm_ros.model.capture.import_capture`, its other values taken from
@@ -89,7 +88,7 @@ def load_input(trial: TrialInput, arm: Any) -> tuple[Any, Any]:
         SwingArmError: the file is missing or cannot be used (one line, naming the file).
     """
     from ...model.capture import CaptureOptions, import_capture, is_capture
-    from ...model.swing_file import load_swing, parse_swing
+    from ...model.swing.swing_file import load_swing, parse_swing
 
     path = Path(trial.path)
     if is_capture(path):

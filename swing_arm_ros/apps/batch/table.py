@@ -71,7 +71,7 @@ def optimization_row(run: Any, *, trial: str, label: str, input_path: str, swing
     """An optimization's row from :class:`~swing_arm_ros.apps.optimize.OptimizeRun`: the
     cost optimized (recorded and optimized), the solver's verdict, the impact checks and the
     optimum's peak torques."""
-    from ...model.kinematics import JOINT_NAMES
+    from ...model.arm.kinematics import JOINT_NAMES
 
     weights = dict(run.problem.cost_weights)
     impact = run.problem.bounds.impact

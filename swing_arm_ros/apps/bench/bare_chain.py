@@ -50,9 +50,9 @@ from ...bag.split import SplitBagWriter, shorten_thread_switching
 from ...messages import cdr, topics
 from ...messages.markers import MarkerStyle, arm_markers
 from ...messages.topics import TOPIC_BY_NAME
-from ...model.arm_model import ArmModel
-from ...model.kinematics import JOINT_NAMES
-from ...model.metrics import metric_names
+from ...model.arm.arm_model import ArmModel
+from ...model.arm.kinematics import JOINT_NAMES
+from ...model.costs.metrics import metric_names
 from ...model.sampled_swing import POINT_MOTION_NAMES
 from ...nodes.metrics_node import RECORDED_INPUTS
 from ...nodes.ros_adapter import (NodeTime, create_raw_subscription, create_topic_publisher,

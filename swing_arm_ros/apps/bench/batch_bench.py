@@ -28,7 +28,7 @@ COST = 'effort'
 def noisy_copies(source: Path, folder: Path, count: int, *, seed: int = 2026) -> list[Path]:
     """``count`` swing files in ``folder``: the source, then copies with N(0, NOISE_DEG)
     degrees added to every angle after the start posture."""
-    from ...model.swing_file import SwingData, load_swing, write_swing
+    from ...model.swing.swing_file import SwingData, load_swing, write_swing
 
     swing = load_swing(source)
     rng = np.random.default_rng(seed)
@@ -56,7 +56,7 @@ def _settings(max_iterations: int) -> tuple[Any, Any, list[Any]]:
     """(arm, trial spec, optimization grid) of every run: the default arm, no figures,
     effort at the recorded speed."""
     from ...defaults import DEFAULT_SAMPLE_PERIOD
-    from ...model.arm_model import ArmModel
+    from ...model.arm.arm_model import ArmModel
     from ..batch.tasks import OptimizationSpec, TrialSpec
 
     return (ArmModel(), TrialSpec(sample_period=DEFAULT_SAMPLE_PERIOD, figures=False),

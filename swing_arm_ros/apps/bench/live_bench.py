@@ -142,7 +142,7 @@ def _chain_params(chain: str, role: str, rate: float, executor: str, bag: Path,
         params['bag_directory'] = bag
     elif role == 'publisher':
         from ...defaults import default_swing_path
-        from ...model.swing_file import load_swing
+        from ...model.swing.swing_file import load_swing
 
         swing_file = default_swing_path()
         period, samples = swing_sampling(rate, duration, load_swing(swing_file).duration)

@@ -22,7 +22,7 @@ def batched_matrix_fk(q: np.ndarray, arm: Any) -> tuple[np.ndarray, np.ndarray]:
     multiplied with ``np.matmul``; returns the four points (N, 4, 3) and their frames'
     rotations (N, 4, 3, 3), as :func:`~.kinematics.arm_kinematics` defines them.
     """
-    from ...model.kinematics import DH_TABLE, ORIGIN_FRAMES, POINT_FRAMES
+    from ...model.arm.kinematics import DH_TABLE, ORIGIN_FRAMES, POINT_FRAMES
 
     q = np.atleast_2d(q)
     n = len(q)
@@ -61,7 +61,7 @@ def _pinocchio_model(arm: Any):
 
 def _pinocchio_chain(pin: Any, arm: Any):  # pragma: no cover - needs requirements-bench.txt
     """The DH chain as a Pinocchio model (``_pinocchio_model``; pin imported)."""
-    from ...model.kinematics import DH_TABLE
+    from ...model.arm.kinematics import DH_TABLE
 
     lengths = {'l1': arm.upper_arm_length, 'l2': arm.lower_arm_length,
                'l3': arm.hand_racket_length, 0: 0.0}
@@ -122,9 +122,9 @@ def _model_cases(n: int, trajectory: Any, arm: Any, pin_model: Any) -> dict[str,
     """Per row of :data:`MODEL_ROWS`, a call that does that row's work for N = ``n``."""
     from scipy.spatial.transform import Rotation
 
-    from ...model.dynamics import inverse_dynamics
-    from ...model.kinematics import arm_kinematics, joint_point_positions
-    from ...model.metrics import swing_metrics
+    from ...model.arm.dynamics import inverse_dynamics
+    from ...model.arm.kinematics import arm_kinematics, joint_point_positions
+    from ...model.costs.metrics import swing_metrics
     from ...model.sampled_swing import point_motion, sample_swing
 
     times = np.linspace(trajectory.start, trajectory.end, n) if n > 1 else np.array([0.2])
@@ -169,7 +169,8 @@ def _model_checks(trajectory: Any, arm: Any, pin_model: Any) -> dict[str, float]
     """Largest differences between our results and the baselines' (sanity, not timing)."""
     from scipy.spatial.transform import Rotation
 
-    from ...model.kinematics import arm_kinematics, joint_point_positions, rotation_to_quaternion
+    from ...model.arm.kinematics import (arm_kinematics, joint_point_positions,
+                                         rotation_to_quaternion)
 
     q = trajectory.positions(np.linspace(trajectory.start, trajectory.end, 500))
     q = np.concatenate([q, np.random.default_rng(6).uniform(-np.pi, np.pi, (500, 6))])
@@ -192,7 +193,7 @@ def _model_checks(trajectory: Any, arm: Any, pin_model: Any) -> dict[str, float]
             pin.framesForwardKinematics(model, data, qi)
             got.append([data.oMf[point_frames[f]].translation.copy() for f in (3, 5, 7)])
         checks['pinocchio_vs_ours_m'] = float(np.abs(np.array(got) - kin.positions[:, 1:]).max())
-        from ...model.dynamics import inverse_dynamics
+        from ...model.arm.dynamics import inverse_dynamics
 
         rng = np.random.default_rng(12)
         qd, qdd = rng.uniform(-30, 30, q.shape), rng.uniform(-2000, 2000, q.shape)
@@ -209,10 +210,10 @@ def model_benchmark(sizes: Sequence[int], *, log: Callable[[str], None]) -> dict
     import tracemalloc
 
     from ...defaults import default_swing_path
-    from ...model.arm_model import ArmModel
+    from ...model.arm.arm_model import ArmModel
     from ...model.sampled_swing import sample_swing
-    from ...model.swing_file import load_swing
-    from ...model.trajectory import SplineTrajectory
+    from ...model.swing.swing_file import load_swing
+    from ...model.swing.trajectory import SplineTrajectory
 
     arm = ArmModel()
     trajectory = SplineTrajectory.from_swing(load_swing(default_swing_path()))
@@ -277,14 +278,14 @@ def node_work_benchmark(*, log: Callable[[str], None]) -> dict[str, Any]:
                                        sample_from_trajectory)
     from ...messages.transforms import RobotFrames
     from ...model import posture
-    from ...model.arm_model import ArmModel
-    from ...model.dynamics import posture_dynamics
-    from ...model.kinematics import (POINT_MOTION_NAMES, arm_kinematics, point_motion,
-                                     posture_kinematics)
-    from ...model.metrics import swing_metrics
-    from ...model.sample_schedule import SampleSchedule
-    from ...model.swing_file import load_swing
-    from ...model.trajectory import SplineTrajectory
+    from ...model.arm.arm_model import ArmModel
+    from ...model.arm.dynamics import posture_dynamics
+    from ...model.arm.kinematics import (POINT_MOTION_NAMES, arm_kinematics, point_motion,
+                                         posture_kinematics)
+    from ...model.costs.metrics import swing_metrics
+    from ...model.swing.sample_schedule import SampleSchedule
+    from ...model.swing.swing_file import load_swing
+    from ...model.swing.trajectory import SplineTrajectory
 
     log('  per-sample node work (N = 1, no DDS)')
     arm = ArmModel()

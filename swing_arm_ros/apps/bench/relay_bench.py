@@ -26,7 +26,7 @@ def _swing_messages(directory: Path) -> list[tuple[str, int, bytes]]:
     """(topic, log time ns, CDR bytes) of every message of a simulated shipped swing."""
     from ...bag.reader import iter_raw, open_bag
     from ...defaults import default_swing_path
-    from ...model.swing_file import load_swing
+    from ...model.swing.swing_file import load_swing
     from ..simulate import simulate
 
     path = directory / 'bag'

@@ -1,7 +1,7 @@
 """``swing-arm report``: the paper's Figures 4-10, our 11-12 and a summary, from a swing file
 or a bag.
 
-:func:`write_report` takes either a swing file (CSV, see :mod:`swing_arm_ros.model.swing_file`),
+:func:`write_report` takes either a swing file (CSV, see :mod:`swing_arm_ros.model.swing.swing_file`),
 which it samples every 0.0035 s of swing time as ``swing-arm simulate`` does, or a rosbag2
 bag directory that ``swing-arm simulate`` (or the live pipeline's recorder) wrote, which it
 reads back from the topics (see :mod:`swing_arm_ros.messages.topics`):
@@ -114,7 +114,7 @@ def write_report(source: Path | str, out_dir: Path | str, *, arm: Any = None,
     """Figures 4-12, summary.json, summary.md and report.html of a swing file or a bag, into
     ``out_dir``.
 
-    ``arm`` (an :class:`~swing_arm_ros.model.arm_model.ArmModel`, default the paper's) samples a
+    ``arm`` (an :class:`~swing_arm_ros.model.arm.arm_model.ArmModel`, default the paper's) samples a
     swing file and weights Figure 9's per-joint terms; a bag's own metrics are plotted as
     recorded. ``progress`` shows a bar over the figures on a terminal (stderr), a line now and then
     otherwise.
@@ -125,7 +125,7 @@ def write_report(source: Path | str, out_dir: Path | str, *, arm: Any = None,
         SwingFileError: a bad swing file. BagError: a missing, unreadable or incomplete bag.
         ReportError: ``out_dir`` cannot be created or written.
     """
-    from ...model.arm_model import ArmModel
+    from ...model.arm.arm_model import ArmModel
     from ..progress import Progress
 
     arm = arm or ArmModel()
@@ -162,7 +162,7 @@ def write_report(source: Path | str, out_dir: Path | str, *, arm: Any = None,
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from ...model.arm_model import load_arm_model
+    from ...model.arm.arm_model import load_arm_model
 
     arm = load_arm_model(args.arm) if args.arm else None
     if (args.source is None) == (args.compare is None):

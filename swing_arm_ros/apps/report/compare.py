@@ -26,8 +26,7 @@ from typing import Any
 
 from .canvas import FigureData, figure_lines, save_png
 from .compare_figures import COMPARE_FIGURES
-from .compare_summary import (COMPARE_JSON, COMPARE_MD, compare_summary,
-                              format_compare_markdown)
+from .compare_summary import COMPARE_JSON, COMPARE_MD, compare_summary, format_compare_markdown
 from .series import ReportError, first_line, load_series
 
 
@@ -47,7 +46,7 @@ def write_comparison(a: Path | str, b: Path | str, out_dir: Path | str, *, arm: 
     Raises:
         SwingFileError, BagError: a bad source. ReportError: ``out_dir`` cannot be written.
     """
-    from ...model.arm_model import ArmModel
+    from ...model.arm.arm_model import ArmModel
     from ..progress import Progress
     from . import Report, _make_directory, _write_text
 

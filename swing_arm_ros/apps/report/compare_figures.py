@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .canvas import (FIGURE_DPI, FIGURE_SIZE_IN, POINT_COLOURS, in_degrees, new_figure)
+from .canvas import FIGURE_DPI, FIGURE_SIZE_IN, POINT_COLOURS, in_degrees, new_figure
 from .dynamics_figures import swing_dynamics
 from .series import MOVING_POINTS, POINT_LABELS, SwingSeries
 from .summary import WEIGHT_SET_UNITS
@@ -160,7 +160,7 @@ def compare_potential_energy(a: SwingSeries, b: SwingSeries, arm: Any, labels: d
 def compare_joint_torques(a: SwingSeries, b: SwingSeries, arm: Any, labels: dict) -> Any:
     figure = new_figure()
     axes = _joint_grid(figure)
-    from ...model.kinematics import JOINT_NAMES as names
+    from ...model.arm.kinematics import JOINT_NAMES as names
 
     torques = {name: swing_dynamics(series, arm)['torques'] for name, series in _pairs(a, b)}
     for j, ax in enumerate(axes):

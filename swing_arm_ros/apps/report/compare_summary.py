@@ -1,5 +1,5 @@
 """The side-by-side numbers of two swings (compare_summary.json, compare_summary.md): every
-per-swing cost of :mod:`swing_arm_ros.model.swing_costs` computed from each swing's own
+per-swing cost of :mod:`swing_arm_ros.model.costs.swing_costs` computed from each swing's own
 samples, and the key numbers of each swing's report summary (:func:`.summary.summarize`).
 """
 
@@ -22,7 +22,7 @@ def series_costs(series: SwingSeries, arm: Any, reference: SwingSeries | None = 
     """Every per-swing cost of a swing's samples (trapezoid rule over its sample times); the
     displacement from ``reference`` when both have the same sample times. A swing without
     joint accelerations (a bag of /joint_states) has NaN for the costs that need them."""
-    from ...model.swing_costs import SwingCosts
+    from ...model.costs.swing_costs import SwingCosts
 
     same_times = (reference is not None and len(reference.times) == len(series.times)
                   and np.allclose(reference.times, series.times, atol=1e-9))
@@ -41,7 +41,7 @@ def compare_summary(a: SwingSeries, b: SwingSeries, arm: Any,
                     labels: Mapping[str, str]) -> dict[str, Any]:
     """JSON-ready numbers of both swings: ``costs`` {name: {A, B, ratio}}, ``swings`` {A: the
     report summary, B: ...} and ``rows``: the table of compare_summary.md."""
-    from ...model.swing_costs import cost_definitions
+    from ...model.costs.swing_costs import cost_definitions
 
     definitions = cost_definitions(arm)
     cost_a, cost_b = series_costs(a, arm, reference=a), series_costs(b, arm, reference=a)

@@ -17,7 +17,7 @@ def _joint_stress_set(arm: Any) -> str:
 
 
 def figure9(series: SwingSeries, arm: Any) -> Any:
-    from ...model.metrics import joint_stress
+    from ...model.costs.metrics import joint_stress
 
     set_name = _joint_stress_set(arm)
     unit = WEIGHT_SET_UNITS.get(set_name, 'weight')

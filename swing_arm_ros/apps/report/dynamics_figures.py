@@ -18,7 +18,7 @@ from .summary import IMPACT_SPEED_FRACTION, impact_window
 
 
 def _joint_names() -> tuple[str, ...]:
-    from ...model.kinematics import JOINT_NAMES
+    from ...model.arm.kinematics import JOINT_NAMES
     return JOINT_NAMES
 
 
@@ -30,8 +30,8 @@ def swing_dynamics(series: SwingSeries, arm: Any) -> dict[str, np.ndarray]:
         return {'torques': np.stack([series.metric(f'torque_{j}') for j in names], axis=1),
                 'powers': np.stack([series.metric(f'power_{j}') for j in names], axis=1),
                 'discomfort': series.metric('discomfort')}
-    from ...model.dynamics import inverse_dynamics, joint_powers
-    from ...model.range_of_motion import discomfort
+    from ...model.arm.dynamics import inverse_dynamics, joint_powers
+    from ...model.arm.range_of_motion import discomfort
 
     torques = inverse_dynamics(series.positions, series.velocities, series.accelerations,
                                arm).torques

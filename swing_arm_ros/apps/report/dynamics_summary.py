@@ -18,10 +18,10 @@ from .series import SwingSeries
 
 def dynamics_summary(series: SwingSeries) -> dict[str, Any] | None:
     """JSON-ready numbers (see the module docstring), or None without the metrics."""
-    from ...model.dynamics import joint_loads
-    from ...model.kinematics import JOINT_NAMES
-    from ...model.metrics import DYNAMICS_METRIC_NAMES
-    from ...model.range_of_motion import out_of_range_stretches
+    from ...model.arm.dynamics import joint_loads
+    from ...model.arm.kinematics import JOINT_NAMES
+    from ...model.arm.range_of_motion import out_of_range_stretches
+    from ...model.costs.metrics import DYNAMICS_METRIC_NAMES
 
     if not all(name in series.metric_names for name in DYNAMICS_METRIC_NAMES):
         return None

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...model.kinematics import JOINT_NAMES
+from ...model.arm.kinematics import JOINT_NAMES
 from .series import POINT_LABELS, SwingSeries
 
 
@@ -54,7 +54,7 @@ def _time(value: float) -> str:
 
 def key_numbers(series: SwingSeries) -> KeyNumbers:
     """The key numbers of ``series``' swing (for a bag: of the bag's messages, as info)."""
-    from ...model.metrics import SwingMetrics
+    from ...model.costs.metrics import SwingMetrics
     from ...model.sampled_swing import peak_speeds
     from ...model.summary import dynamics_numbers
 

@@ -80,11 +80,11 @@ class SwingSeries:
 
 def swing_series(swing: Any, arm: Any, *, sample_period: float = SAMPLE_PERIOD,
                  source: str | None = None) -> SwingSeries:
-    """Sample a :class:`~swing_arm_ros.model.swing_file.SwingData` as ``swing-arm simulate``
+    """Sample a :class:`~swing_arm_ros.model.swing.swing_file.SwingData` as ``swing-arm simulate``
     does."""
     from ...model.sampled_swing import POINT_MOTION_NAMES, sample_swing
-    from ...model.sample_schedule import stamped_sample_times
-    from ...model.trajectory import SplineTrajectory
+    from ...model.swing.sample_schedule import stamped_sample_times
+    from ...model.swing.trajectory import SplineTrajectory
 
     trajectory = SplineTrajectory.from_swing(swing)
     times = stamped_sample_times(trajectory.start, trajectory.end, sample_period)
@@ -318,7 +318,7 @@ def _is_bag_path(path: Path) -> bool:
 def load_series(source: Path | str, arm: Any, *, progress: bool = False) -> SwingSeries:
     """A swing file (sampled with ``arm``) or a bag directory, as a :class:`SwingSeries`
     (``progress``: show the bag's messages as they are read)."""
-    from ...model.swing_file import load_swing
+    from ...model.swing.swing_file import load_swing
 
     source = Path(source)
     if _is_bag_path(source):

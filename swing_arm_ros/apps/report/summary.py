@@ -64,7 +64,7 @@ def polynomial_node_misses(series: SwingSeries,
                            joint: int = POLYNOMIAL_JOINT) -> tuple[Any, np.ndarray]:
     """Figure 4's least-squares polynomial of one joint (radians) and its misses at the nodes
     (polynomial - node, degrees)."""
-    from ...model.trajectory import fit_polynomial
+    from ...model.swing.trajectory import fit_polynomial
 
     fit = fit_polynomial(series.knot_times, series.knot_angles[:, joint],
                          polynomial_degree(series))
@@ -73,9 +73,9 @@ def polynomial_node_misses(series: SwingSeries,
 
 
 def potential_energy_change_rate(series: SwingSeries) -> np.ndarray:
-    """Eq. 9 per second over the swing (see :func:`~swing_arm_ros.model.metrics.
+    """Eq. 9 per second over the swing (see :func:`~swing_arm_ros.model.costs.metrics.
     potential_energy_change_rate`), in W^2."""
-    from ...model.metrics import potential_energy_change_rate as rate
+    from ...model.costs.metrics import potential_energy_change_rate as rate
 
     return rate(series.metric('potential_energy_change_step'), series.times)
 

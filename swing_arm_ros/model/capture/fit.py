@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..arm_model import ArmModel
-from ..kinematics import arm_kinematics, chain_frames
+from ..arm.arm_model import ArmModel
+from ..arm.kinematics import arm_kinematics, chain_frames
 
 #: role -> (origin frame, axis frame, axis column 0=x 2=z, distance key, sign).
 MARKER_GEOMETRY = {

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import CaptureError
-from ..cubic_spline import not_a_knot_spline
+from ..swing.cubic_spline import not_a_knot_spline
 
 #: Longest gap bridged by default, seconds.
 DEFAULT_MAX_GAP = 0.1

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import CaptureError
-from ..arm_model import ArmModel
-from ..swing_file import MAX_ABS_ANGLE_DEG, SwingData
+from ..arm.arm_model import ArmModel
+from ..swing.swing_file import MAX_ABS_ANGLE_DEG, SwingData
 from .c3d import read_c3d
 from .fit import MarkerModel, fit_frames
 from .frames import check_thorax, shoulder_from_acromion, thorax_axes, to_model
@@ -23,6 +23,7 @@ from .markers import (CAPTURE_SUFFIXES, DEFAULT_POOR_FIT, DEFAULT_SHOULDER_OFFSE
                       Capture, is_capture)
 from .report import FitReport, fit_report
 from .trc import read_trc
+
 
 @dataclass(frozen=True)
 class CaptureOptions:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import CaptureError
-from ..swing_file import MIN_SAMPLES
+from ..swing.swing_file import MIN_SAMPLES
 
 #: File name endings of the captures the import reads.
 CAPTURE_SUFFIXES = ('.c3d', '.trc')

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kinematics import JOINT_NAMES
-from ..range_of_motion import out_of_range_stretches, range_excess
+from ..arm.kinematics import JOINT_NAMES
+from ..arm.range_of_motion import out_of_range_stretches, range_excess
 
 
 @dataclass(frozen=True)

@@ -31,12 +31,12 @@ from operator import mul, sub
 
 import numpy as np
 
-from .arm_model import ArmModel
-from .dynamics import ArmDynamics, PostureDynamics, inverse_dynamics, joint_powers
-from .kinematics import JOINT_NAMES
-from .range_of_motion import (_PENALTY_PHASE, _PENALTY_POWER, _PENALTY_SLOPE, DISCOMFORT_G,
-                              DISCOMFORT_JOINT_WEIGHTS, RANGE_TOLERANCE_RAD, discomfort,
-                              range_excess)
+from ..arm.arm_model import ArmModel
+from ..arm.dynamics import ArmDynamics, PostureDynamics, inverse_dynamics, joint_powers
+from ..arm.kinematics import JOINT_NAMES
+from ..arm.range_of_motion import (_PENALTY_PHASE, _PENALTY_POWER, _PENALTY_SLOPE, DISCOMFORT_G,
+                                   DISCOMFORT_JOINT_WEIGHTS, RANGE_TOLERANCE_RAD, discomfort,
+                                   range_excess)
 
 #: The names after eqs. 7-10's, in order (module docstring); the same for every arm.
 DYNAMICS_METRIC_NAMES = (

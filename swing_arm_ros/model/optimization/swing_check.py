@@ -9,13 +9,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arm_model import ArmModel
-from .dynamics import inverse_dynamics
-from .kinematics import arm_kinematics
-from .spline_basis import spline_basis
+from ..arm.arm_model import ArmModel
+from ..arm.dynamics import inverse_dynamics
+from ..arm.kinematics import arm_kinematics
+from ..costs.swing_costs import SwingCosts
+from ..swing.spline_basis import spline_basis
+from ..swing.trajectory import SplineTrajectory, sample_times
 from .swing_constraints import Bounds, range_bounds
-from .swing_costs import SwingCosts
-from .trajectory import SplineTrajectory, sample_times
 
 #: Step of the fine grid of the checks, s (10 us).
 FINE_STEP = 1.0e-5

@@ -32,10 +32,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arm_model import ArmModel
-from .kinematics import arm_kinematics
-from .spline_basis import spline_basis, subdivided_times
-from .swing_costs import joint_torques, sample_partials
+from ..arm.arm_model import ArmModel
+from ..arm.kinematics import arm_kinematics
+from ..costs.swing_costs import joint_torques, sample_partials
+from ..swing.spline_basis import spline_basis, subdivided_times
 
 #: Grid of the range, speed and torque constraints: each knot interval in this many parts.
 CONSTRAINT_PARTS = 4
@@ -261,7 +261,7 @@ def missed_times(trajectory, knot_times: np.ndarray, bounds: Bounds, arm: ArmMod
         speed = np.abs(trajectory.velocities(times)) / bounds.max_joint_speed
         excess.append(speed - (1 + TOLERANCE_SHARE) / 2)
     if bounds.max_torque is not None:
-        from .dynamics import inverse_dynamics
+        from ..arm.dynamics import inverse_dynamics
         tau = inverse_dynamics(q, trajectory.velocities(times),
                                trajectory.accelerations(times), arm).torques
         excess.append(np.abs(tau) / bounds.max_torque - (1 + TOLERANCE_SHARE) / 2)

@@ -39,7 +39,7 @@ from typing import Any, Callable, Hashable, Mapping
 
 import numpy as np
 
-from ..errors import ArmModelError
+from ...errors import ArmModelError
 from .inertia import (DEFAULT_HAND_RACKET_INERTIA, DEFAULT_LOWER_ARM_INERTIA,
                       DEFAULT_UPPER_ARM_INERTIA, check_inertia)
 from .range_of_motion import DEFAULT_JOINT_LIMITS_DEG
@@ -244,7 +244,7 @@ def load_arm_model(path: Path | str) -> ArmModel:
     The file may also be a ROS parameter file: then the values under any node's
     ``ros__parameters`` key ``arm`` are used.
     """
-    from .yaml_file import read_yaml
+    from ..yaml_file import read_yaml
 
     path = Path(path)
     data = read_yaml(path, ArmModelError)

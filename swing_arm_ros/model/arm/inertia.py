@@ -55,7 +55,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ArmModelError
+from ...errors import ArmModelError
 
 #: de Leva (1996), Table 4, males: radii of gyration / segment length about the sagittal,
 #: transverse and longitudinal axes, and the segment length (m) they refer to.

@@ -46,12 +46,12 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from ..errors import OptimizationError
-from .arm_model import ArmModel
-from .dynamics import inverse_dynamics
-from .kinematics import arm_kinematics
+from ...errors import OptimizationError
+from ..arm.arm_model import ArmModel
+from ..arm.dynamics import inverse_dynamics
+from ..arm.kinematics import arm_kinematics
+from ..arm.range_of_motion import discomfort
 from .metrics import com_heights
-from .range_of_motion import discomfort
 
 #: e of the smoothed |x| = sqrt(x^2 + e^2) - e that an optimizer sees (module docstring).
 ABS_SMOOTHING = 1.0e-3

@@ -37,15 +37,15 @@ from typing import Callable, Mapping
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
-from ..errors import OptimizationError
-from .arm_model import ArmModel
-from .kinematics import arm_kinematics
-from .spline_basis import spline_basis
+from ...errors import OptimizationError
+from ..arm.arm_model import ArmModel
+from ..arm.kinematics import arm_kinematics
+from ..costs.swing_costs import SwingCosts
+from ..swing.spline_basis import spline_basis
+from ..swing.trajectory import SplineTrajectory, sample_times
+from .swing_check import check_swing
 from .swing_constraints import (Bounds, ImpactTarget, KnotMap, SwingConstraints,
                                 first_constraint_times, missed_times)
-from .swing_check import check_swing
-from .swing_costs import SwingCosts
-from .trajectory import SplineTrajectory, sample_times
 
 #: Seconds between the samples the costs are integrated over (the pipeline's period).
 COST_PERIOD = 0.0035

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SwingFileError
+from ...errors import SwingFileError
 
 #: Column names of a swing file, in the order the model uses them.
 TIME_COLUMN = 'time_s'
