@@ -202,7 +202,7 @@ def test_optimizations_equal_swing_arm_optimize_one_by_one(inputs, tmp_path, cap
     """A grid of effort at two racket speeds: 40 m/s (solved, 60 iterations) and 5000 m/s
     (more than the arm can reach: a failed row); with figures, as a user runs it."""
     out = tmp_path / 'opt'
-    status = main(['batch', str(inputs / 'shipped.csv'), '--out', str(out), '--workers', '2',
+    status = main(['batch', str(inputs / 'shipped.csv'), '--out', str(out), '--workers', '1',
                    '--optimize', 'effort', '--racket-speed', '40,5000', '--max-iterations', '60'])
     assert status == 1
     rows = {(r['kind'], r['optimization']): r for r in table(out)}

@@ -76,7 +76,9 @@ def _rows(out) -> list[dict]:
 
 @pytest.mark.slow
 def test_a_worker_killed_mid_batch_is_rescheduled_and_the_table_is_complete(tmp_path):
-    pattern = _inputs(tmp_path / 'in', 6)
+    # Four trials on two workers: when the first has finished, both workers hold one (the
+    # second and the third) and one waits, so the victim dies in a trial whichever it is.
+    pattern = _inputs(tmp_path / 'in', 4)
     out = tmp_path / 'out'
     # with figures: seconds per trial, so that trials remain when the worker dies
     proc, log = _start(tmp_path, pattern, '--out', out, '--workers', '2')
@@ -84,18 +86,20 @@ def test_a_worker_killed_mid_batch_is_rescheduled_and_the_table_is_complete(tmp_
           log)
     victim = _workers(proc)[0]
     victim.send_signal(signal.SIGKILL)
-    assert _finished(log) < 5, 'too late: the batch had (almost) finished'
+    assert _finished(log) < 3, 'too late: the batch had (almost) finished'
     assert proc.wait(TIMEOUT) == 0, log.read_text()
     rows = _rows(out)
-    assert sorted(r['trial'] for r in rows) == [f'trial_{k:02d}' for k in range(6)]
+    assert sorted(r['trial'] for r in rows) == [f'trial_{k:02d}' for k in range(4)]
     assert all(r['status'] == 'ok' for r in rows), rows
     assert not victim.is_running()
 
 
 @pytest.mark.slow
 def test_a_batch_interrupted_halfway_resumes_without_redoing_finished_trials(tmp_path):
-    # with figures: seconds per trial, so that the signal comes while trials remain
-    pattern = _inputs(tmp_path / 'in', 6)
+    # with figures: seconds per trial, so that the signal comes while trials remain; four
+    # trials on one worker: the signal comes in the third, so the rerun has one or two to do
+    count = 4
+    pattern = _inputs(tmp_path / 'in', count)
     out = tmp_path / 'out'
     proc, log = _start(tmp_path, pattern, '--out', out, '--workers', '1')
     _wait(lambda: _finished(log) >= 2, 'two finished trials', proc, log)
@@ -103,17 +107,17 @@ def test_a_batch_interrupted_halfway_resumes_without_redoing_finished_trials(tmp
     assert proc.wait(TIMEOUT) == 130, log.read_text()
     assert 'run the same command again' in log.read_text()
     records = sorted(out.glob('trials/*/trial.json'))
-    assert 2 <= len(records) < 6, log.read_text()
+    assert 2 <= len(records) < count, log.read_text()
     stamps = {p: p.stat().st_mtime_ns for p in records}
     again, log = _start(tmp_path, pattern, '--out', out, '--workers', '1')
     assert again.wait(TIMEOUT) == 0, log.read_text()
     printed = log.read_text()
-    assert (f'{6 - len(records)} results to compute, {len(records)} complete from an earlier '
-            'run') in printed
-    assert _finished(log) == 6 - len(records)
+    assert (f'{count - len(records)} results to compute, {len(records)} complete from an '
+            'earlier run') in printed
+    assert _finished(log) == count - len(records)
     assert {p: p.stat().st_mtime_ns for p in records} == stamps
     rows = _rows(out)
-    assert len(rows) == 6 and all(r['status'] == 'ok' for r in rows)
+    assert len(rows) == count and all(r['status'] == 'ok' for r in rows)
 
 
 @pytest.mark.slow
