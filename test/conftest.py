@@ -8,7 +8,14 @@ import os
 import re
 from pathlib import Path
 
-import numpy as np
+# One BLAS thread in every test process and the processes it starts (set before numpy loads),
+# as Dask's nanny sets for its workers: the suite runs more processes than the machine has
+# cores, and OpenBLAS's threads on the optimizer's small matrices spin against them (on 2
+# busy cores a swing-arm optimize took 30 s and 34 s of CPU with them, 15 s and 13 s without).
+for _name in ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS'):
+    os.environ.setdefault(_name, '1')
+
+import numpy as np  # noqa: E402
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent

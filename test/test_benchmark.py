@@ -156,9 +156,11 @@ def test_live_runs_are_refused_without_localhost_discovery(monkeypatch, tmp_path
 def test_bench_command_end_to_end(tmp_path):
     env = ros_env(tmp_path)  # fails unless inside test/isolated.sh
     out = tmp_path / 'bench.json'
+    # 0.5 s live runs at the paper's 285.7 Hz: 143 samples a run, nearly three times the
+    # 50 asserted below
     run = subprocess.run(
         [str(BIN / 'swing-arm'), 'bench', '--sizes', '100,1000', '--rates', 'paper',
-         '--duration', '1.0', '--executors', 'single', '--no-search', '--no-floor',
+         '--duration', '0.5', '--executors', 'single', '--no-search', '--no-floor',
          '--simulate-repeats', '1', '--json', str(out)],
         capture_output=True, text=True, env=env, timeout=300, check=False)
     assert run.returncode == 0, run.stderr

@@ -274,7 +274,7 @@ def test_the_optimized_swing_runs_through_the_live_pipeline(tmp_path, least_effo
 
 @pytest.mark.xdist_group('least_effort')  # one worker, one optimized swing
 @pytest.mark.slow
-def test_report_compares_two_swings(tmp_path, least_effort, arm):
+def test_report_compares_two_swings(tmp_path, least_effort, arm, capsys):
     from swing_arm_ros.apps.report.compare_figures import COMPARE_FIGURES
     from swing_arm_ros.apps.simulate import simulate
     from swing_arm_ros.model.swing_file import load_swing
@@ -285,7 +285,8 @@ def test_report_compares_two_swings(tmp_path, least_effort, arm):
     results = {}
     for kind, b in (('csv', out), ('bag', bag)):
         report_dir = tmp_path / f'compare_{kind}'
-        run = swing_arm('report', '--compare', FOREHAND_CSV, b, '--out', report_dir)
+        # in this process (the console script's code path, cli.main): no second start-up
+        run = run_cli(capsys, 'report', '--compare', FOREHAND_CSV, b, '--out', report_dir)
         assert run.returncode == 0, run.stderr
         names = sorted(p.name for p in report_dir.iterdir())
         assert names == sorted([n for n, _, _ in COMPARE_FIGURES]
