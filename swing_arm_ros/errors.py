@@ -51,3 +51,7 @@ class OptimizationError(SwingArmError):
 class CaptureError(SwingArmError):
     """A motion capture (C3D, TRC) or its marker map that cannot be imported: a missing
     landmark, a gap too long to bridge, units the file does not state, a damaged file."""
+
+
+class MissingExtraError(SwingArmError):
+    """A job needs an optional set that ``make demo`` leaves out (:mod:`.extras`)."""

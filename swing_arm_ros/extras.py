@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib.util
 from typing import NamedTuple
 
-from .errors import SwingArmError
+from .errors import MissingExtraError
 
 
 class Extra(NamedTuple):
@@ -30,10 +30,6 @@ EXTRAS = {
     'foxglove': Extra('foxglove-sdk', ('foxglove',), 'requirements-foxglove.txt',
                       'with-foxglove'),
 }
-
-
-class MissingExtraError(SwingArmError):
-    """A job needs an optional set that is not installed."""
 
 
 def missing_modules(extra: str) -> list[str]:
