@@ -6,7 +6,17 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 from pathlib import Path
+
+# The processes the tests start take Ctrl-C as a terminal's user gives it (SIGINT raising
+# KeyboardInterrupt), even when the suite itself runs in the background: a non-interactive
+# shell's `&` (or nohup) starts it with SIGINT ignored, an ignored signal stays ignored
+# across exec, and a Python started that way never installs its SIGINT handler (a test
+# interrupting `swing-arm batch` then sees it run to the end). A handled signal is reset to
+# the default at exec, so each child starts as it would from a terminal.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # One BLAS thread in every test process and the processes it starts (set before numpy loads),
 # as Dask's nanny sets for its workers: the suite runs more processes than the machine has
