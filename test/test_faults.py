@@ -162,9 +162,17 @@ def test_kinematics_killed_and_restarted_mid_swing_resumes_and_counts_the_gap(tm
                                              metrics_params=('end_timeout:=2.0',))
     with TestNode(env, 'diagnostics_watcher') as test:
         from diagnostic_msgs.msg import DiagnosticArray
+        from sensor_msgs.msg import JointState
         diagnostics = test.collect(DiagnosticArray, '/diagnostics', depth=100)
+        computed = test.collect(JointState, topics.METRICS)  # metrics_node had poses
         watcher = SwingWatcher(test)
         watcher.wait_until(20, (metrics, kinematics, trajectory))
+        # Killed once metrics_node has had poses: on a loaded machine its subscription to them
+        # can match a second after the swing starts (the first samples then have no pose
+        # either, and are counted as a gap too).
+        test.spin_until(lambda: len(computed) > 0, 30, 'poses reaching metrics_node',
+                        (metrics, kinematics, trajectory))
+        killed_at = watcher.sample()
         kinematics.popen.kill()
         kinematics.popen.wait()
         watcher.wait_until(30, (metrics, trajectory), timeout=30)  # 10 samples without it
@@ -192,7 +200,8 @@ def test_kinematics_killed_and_restarted_mid_swing_resumes_and_counts_the_gap(tm
     missing = sorted(set(sample_stamps) - set(pose_stamps))
     assert 10 <= len(missing) < 101
     # Poses before the kill and after the restart: the pipeline resumed.
-    assert pose_stamps[0] < missing[0] and pose_stamps[-1] > missing[-1]
+    assert pose_stamps[0] < sample_stamps[killed_at] and pose_stamps[-1] > missing[-1]
+    assert any(stamp > sample_stamps[killed_at] for stamp in missing)  # the kill's gap
     assert stats['gaps']['joint samples without poses'] == len(missing)
     assert len(msgs[topics.METRICS]) == len(pose_stamps)
 
