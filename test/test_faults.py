@@ -126,6 +126,10 @@ def test_sigterm_at_many_points_exits_0_with_a_complete_bag(tmp_path, rng):
             poses = test.publisher(PoseArray, topics.POSES)
             test.wait_matched(states, 1, metrics)
             test.wait_matched(poses, 1, metrics)
+            # and started: these subscriptions match while it still makes the others and opens
+            # the bag (a signal then ends it before it records anything, with no bag to close)
+            test.spin_until(lambda: 'recording to' in metrics.log(), START_TIMEOUT,
+                            'metrics_node recording', (metrics,))
             started = time.monotonic()
             stamp, sent, signalled = 1_800_000_000_000_000_000, 0, False
             while time.monotonic() - started < max(flood, delay):
