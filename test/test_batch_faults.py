@@ -74,42 +74,49 @@ def _rows(out) -> list[dict]:
     return pq.read_table(out / 'results.parquet').to_pylist()
 
 
+# Without figures a trial takes about 0.1 s on this 2-core machine (0.3 s beside two CPU
+# hogs): forty of them keep the workers busy for seconds after the first has finished, so a
+# signal or a kill sent on that line lands while trials remain (asserted), whatever the load.
+MANY = 40
+
+
 @pytest.mark.slow
 def test_a_worker_killed_mid_batch_is_rescheduled_and_the_table_is_complete(tmp_path):
-    # Four trials on two workers: when the first has finished, both workers hold one (the
-    # second and the third) and one waits, so the victim dies in a trial whichever it is.
-    pattern = _inputs(tmp_path / 'in', 4)
+    # Forty trials on two workers. Dask hands a worker one trial to run and one to hold
+    # (worker-saturation 1.1 of one thread), so the victim takes trials with it whenever it
+    # dies before the last few: the scheduler must give them to the worker left (or to the
+    # one its nanny starts in its place).
+    pattern = _inputs(tmp_path / 'in', MANY)
     out = tmp_path / 'out'
-    # with figures: seconds per trial, so that trials remain when the worker dies
-    proc, log = _start(tmp_path, pattern, '--out', out, '--workers', '2')
+    proc, log = _start(tmp_path, pattern, '--out', out, '--workers', '2', '--no-figures')
     _wait(lambda: _finished(log) >= 1 and len(_workers(proc)) == 2, 'a finished trial', proc,
           log)
     victim = _workers(proc)[0]
     victim.send_signal(signal.SIGKILL)
-    assert _finished(log) < 3, 'too late: the batch had (almost) finished'
+    assert _finished(log) < MANY - 4, 'too late: the batch had (almost) finished'
     assert proc.wait(TIMEOUT) == 0, log.read_text()
     rows = _rows(out)
-    assert sorted(r['trial'] for r in rows) == [f'trial_{k:02d}' for k in range(4)]
+    assert sorted(r['trial'] for r in rows) == [f'trial_{k:02d}' for k in range(MANY)]
     assert all(r['status'] == 'ok' for r in rows), rows
     assert not victim.is_running()
 
 
 @pytest.mark.slow
 def test_a_batch_interrupted_halfway_resumes_without_redoing_finished_trials(tmp_path):
-    # with figures: seconds per trial, so that the signal comes while trials remain; four
-    # trials on one worker: the signal comes in the third, so the rerun has one or two to do
-    count = 4
+    # Forty trials on one worker: the signal comes after the second, so the rerun has most
+    # of them to do and none of those the first run finished.
+    count = MANY
     pattern = _inputs(tmp_path / 'in', count)
     out = tmp_path / 'out'
-    proc, log = _start(tmp_path, pattern, '--out', out, '--workers', '1')
+    proc, log = _start(tmp_path, pattern, '--out', out, '--workers', '1', '--no-figures')
     _wait(lambda: _finished(log) >= 2, 'two finished trials', proc, log)
     proc.send_signal(signal.SIGINT)
     assert proc.wait(TIMEOUT) == 130, log.read_text()
     assert 'run the same command again' in log.read_text()
     records = sorted(out.glob('trials/*/trial.json'))
-    assert 2 <= len(records) < count, log.read_text()
+    assert 2 <= len(records) < count - 4, log.read_text()
     stamps = {p: p.stat().st_mtime_ns for p in records}
-    again, log = _start(tmp_path, pattern, '--out', out, '--workers', '1')
+    again, log = _start(tmp_path, pattern, '--out', out, '--workers', '1', '--no-figures')
     assert again.wait(TIMEOUT) == 0, log.read_text()
     printed = log.read_text()
     assert (f'{count - len(records)} results to compute, {len(records)} complete from an '
