@@ -148,18 +148,19 @@ def verify_bag(path: Path | str) -> int:
 
 
 def bag_typestore(connections: Iterable[Connection]) -> Any:
-    """rosbags' Jazzy typestore, plus the message types a bag defines that Jazzy lacks.
+    """The package's typestore when the bag holds its types alone; else rosbags' whole Jazzy
+    typestore, plus the message types a bag defines that Jazzy lacks.
 
     A bag of someone else's messages carries their definitions (MCAP schemas, the sqlite3
     message_definitions table); types that cannot be had stay unknown (not decodable).
     """
-    missing = {c.msgtype: c.msgdef for c in connections
-               if c.msgtype not in cdr.TYPESTORE.fielddefs}
-    if not missing:
+    others = [c for c in connections if c.msgtype not in cdr.TYPESTORE.fielddefs]
+    if not others:
         return cdr.TYPESTORE
     from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
+    missing = {c.msgtype: c.msgdef for c in others if c.msgtype not in store.fielddefs}
     for msgtype, msgdef in missing.items():
         try:
             if msgdef.format == MessageDefinitionFormat.MSG and msgdef.data:

@@ -1,4 +1,5 @@
-"""The pipeline's messages as CDR bytes, built and read with rosbags' Jazzy typestore.
+"""The pipeline's messages as CDR bytes, built and read with rosbags' typestore of the
+package's types (:mod:`.message_types`: Jazzy's definitions of them).
 
 One code path serves every writer: the live nodes publish these bytes with rclpy (a
 publisher takes serialized bytes), the recorder writes the same bytes to the bag, and
@@ -20,11 +21,15 @@ import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
 from ..model.arm.kinematics import JOINT_NAMES
+from .message_types import FIELDDEFS
 from .templates import CdrTemplate, Slot
 from .topics import JOINT_TRAJECTORY as _JOINT_TRAJECTORY_TOPIC
 from .topics import TOPIC_BY_NAME, WORLD_FRAME
 
-TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+# Jazzy's definitions of the package's types alone: 15 ms to make where rosbags' whole
+# Jazzy store (its chain of stores, dashing to jazzy) takes 110 ms of every node's start.
+TYPESTORE = get_typestore(Stores.EMPTY)
+TYPESTORE.register(FIELDDEFS)
 _T = TYPESTORE.types
 _Header = _T['std_msgs/msg/Header']
 _Time = _T['builtin_interfaces/msg/Time']
