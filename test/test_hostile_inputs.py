@@ -8,7 +8,7 @@ ones were dropped and counted under the reason the input rules give.
 
 from __future__ import annotations
 
-from collections import Counter
+from collections import Counter, defaultdict
 
 import numpy as np
 import pytest
@@ -57,7 +57,8 @@ def came_out(poses, stamp_ns, q) -> bool:
     """A pose array of ``stamp_ns`` whose points are the forward kinematics of ``q``."""
     want = arm_kinematics(np.asarray(q, dtype=float), ARM).positions[0]
     return any(stamp_of(p) == stamp_ns and len(p.poses) == 4
-               and np.allclose(pose_xyz(p), want, rtol=0, atol=1e-12) for p in poses)
+               and np.allclose(pose_xyz(p), want, rtol=0, atol=1e-12)
+               for p in reversed(poses))  # the newest first: what a wait waits for
 
 
 def start_chain(tmp_path, env):
@@ -248,7 +249,10 @@ def test_fuzzed_inputs_leave_every_node_alive_and_correct(tmp_path, rng):
         test.spin_until(lambda: came_out(poses, final_stamp, Q), START_TIMEOUT,
                         'the good message after fuzzing', procs)
         # Every good message between the bad ones came out as the FK of its joints.
-        wrong = [s for s, q in good if not came_out(poses, s, q)]
+        by_stamp = defaultdict(list)
+        for pose_array in poses:
+            by_stamp[stamp_of(pose_array)].append(pose_array)
+        wrong = [s for s, q in good if not came_out(by_stamp[s], s, q)]
         assert not wrong, f'{len(wrong)} of {len(good)} good messages did not come out right'
         received = probes + FUZZ_MESSAGES + 1
 
