@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import subprocess
@@ -28,8 +30,38 @@ def _finite_positive(value) -> bool:
 
 
 @pytest.fixture(scope='module')
-def model_results():
-    return benchmark.model_benchmark(SIZES, log=lambda _: None)
+def offline(tmp_path_factory):
+    """``swing-arm bench``'s offline half (model, node work, Foxglove relay), run in this
+    process as a user runs it: (its JSON, what it printed). The live half runs apart
+    (test_bench_command_end_to_end, --no-model), so the model is measured once."""
+    out = tmp_path_factory.mktemp('bench') / 'offline.json'
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        status = main(['bench', '--sizes', ','.join(map(str, SIZES)), '--no-live',
+                       '--no-simulate', '--json', str(out)])
+    assert status == 0
+    return json.loads(out.read_text()), printed.getvalue()
+
+
+@pytest.fixture(scope='module')
+def model_results(offline):
+    return offline[0]['model']
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group('bench')
+def test_the_offline_half_writes_its_parts_targets_and_table(offline):
+    results, printed = offline
+    assert results['schema'] == benchmark.SCHEMA
+    assert {'machine', 'model', 'node_work', 'foxglove_relay', 'targets', 'table'} <= set(
+        results)
+    assert not {'live', 'simulate'} & set(results)
+    names = {t['name'] for t in results['targets']}
+    assert {'fk_positions_us', 'whole_model_us', 'metrics_node_us_per_sample'} <= names
+    for heading in ('**Model, offline**', '**Foxglove relay, offline**', '**Targets**'):
+        assert heading in printed
+    assert results['table'] in printed
+    assert sys.getswitchinterval() == 0.005  # the bench's process is left as it was
 
 
 @pytest.mark.slow
@@ -92,8 +124,9 @@ def test_quaternions_equal_scipy_including_half_turns():
 
 
 @pytest.mark.slow
-def test_node_work_parts_are_measured_and_summed_as_the_notes_say():
-    work = benchmark.node_work_benchmark(log=lambda _: None)
+@pytest.mark.xdist_group('bench')
+def test_node_work_parts_are_measured_and_summed_as_the_notes_say(offline):
+    work = offline[0]['node_work']
     parts = work['parts_us']
     assert all(_finite_positive(v) for v in parts.values())
     assert set(work['per_sample_us']) == {'trajectory_node', 'kinematics_node', 'metrics_node'}
@@ -111,7 +144,6 @@ def test_node_work_parts_are_measured_and_summed_as_the_notes_say():
     for run in stalls.values():
         assert 0 < run['late_p99_ms'] <= run['late_max_ms'] and run['late_over_5ms'] >= 0
     assert work['split_bag_close_ms'] == stalls['recording']['longest_write_ms']
-    assert sys.getswitchinterval() == 0.005  # the bench's process is left as it was
 
 
 def test_the_foxglove_relays_cost_is_measured_with_and_without_a_client():
@@ -159,15 +191,15 @@ def test_bench_command_end_to_end(tmp_path):
     # 0.5 s live runs at the paper's 285.7 Hz: 143 samples a run, nearly three times the
     # 50 asserted below
     run = subprocess.run(
-        [str(BIN / 'swing-arm'), 'bench', '--sizes', '100,1000', '--rates', 'paper',
+        [str(BIN / 'swing-arm'), 'bench', '--no-model', '--rates', 'paper',
          '--duration', '0.5', '--executors', 'single', '--no-search', '--no-floor',
          '--simulate-repeats', '1', '--json', str(out)],
         capture_output=True, text=True, env=env, timeout=300, check=False)
     assert run.returncode == 0, run.stderr
     results = json.loads(out.read_text())
     assert results['schema'] == benchmark.SCHEMA
-    assert {'machine', 'model', 'node_work', 'foxglove_relay', 'live', 'simulate', 'targets',
-            'table'} <= set(results)
+    assert {'machine', 'live', 'simulate', 'targets', 'table'} <= set(results)
+    assert not {'model', 'node_work', 'foxglove_relay'} & set(results)  # --no-model
     runs = {r['chain']: r for r in results['live']['runs']}
     assert set(runs) == {'bare', 'pipeline'}
     for chain, r in runs.items():
@@ -182,10 +214,8 @@ def test_bench_command_end_to_end(tmp_path):
     simulate = results['simulate']
     assert 0 < simulate['compute_s'] < simulate['wall_s']
     names = {t['name'] for t in results['targets']}
-    assert {'fk_positions_us', 'whole_model_us', 'paper_rate_cpu_share [single]',
-            'p50_latency_ratio_paper [single]'} <= names
-    for heading in ('**Model, offline**', '**Foxglove relay, offline**', '**Live**',
-                    '**swing-arm simulate**', '**Targets**'):
+    assert {'paper_rate_cpu_share [single]', 'p50_latency_ratio_paper [single]'} <= names
+    for heading in ('**Live**', '**swing-arm simulate**', '**Targets**'):
         assert heading in run.stdout
     assert results['table'] in run.stdout
 

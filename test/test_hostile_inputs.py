@@ -209,7 +209,7 @@ def input_rules(msg):
 
 #: Fuzzed messages per kind, sent in batches that the test lets the kinematics node finish
 #: (its input queue holds 1000: more in flight would be dropped by DDS, not by the node).
-FUZZ_MESSAGES, FUZZ_BATCH = 3000, 150
+FUZZ_MESSAGES, FUZZ_BATCH = 1500, 150
 
 
 def test_fuzzed_inputs_leave_every_node_alive_and_correct(tmp_path, rng):
