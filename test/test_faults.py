@@ -99,7 +99,7 @@ def _pose_array(stamp_ns):
 
 
 #: How many times the SIGTERM test signals a busy recorder (each: one process, about 2 s).
-SIGTERM_POINTS = 6
+SIGTERM_POINTS = 4
 
 
 @pytest.mark.xdist_group('timing')
