@@ -22,6 +22,7 @@ from conftest import REPO
 from ros_processes import (BIN, FULL_DISCOVERY_WAIT, STARTED, TestNode, ros_env, start,
                            start_graph_recorder)
 from swing_arm_ros.bag.reader import count_messages, read_messages
+from swing_arm_ros.apps.cli import main
 from swing_arm_ros.defaults import DEFAULT_DISCOVERY_WAIT
 from swing_arm_ros.messages import cdr, topics
 
@@ -350,7 +351,7 @@ def test_report_takes_a_bag_recorded_from_a_replay(tmp_path):
     assert player.popen.wait(timeout=30) == 0, player.log()
     assert kinematics.signal() == 0, kinematics.log()
     assert topics.JOINT_TRAJECTORY not in {t for t, n in count_messages(bag).items() if n}
-    run = _swing_arm(env, 'report', bag, '--out', tmp_path / 'report')
-    assert run.returncode == 0, run.stderr
+    # the report of the new bag, by the command in this process (no ROS in it)
+    assert main(['report', str(bag), '--out', str(tmp_path / 'report')]) == 0
     summary = json.loads((tmp_path / 'report' / 'summary.json').read_text())
     assert summary['points']['racket_centre']['peak_speed_time_s'] == pytest.approx(0.2555, abs=1e-6)

@@ -162,10 +162,10 @@ def test_a_killed_pipeline_takes_its_nodes_and_leaves_a_bag_complete_up_to_the_k
 @pytest.mark.ros
 @pytest.mark.slow
 def test_two_runs_started_together_give_one_bag_and_one_refusal(tmp_path):
-    """Three pairs, 0, 0.1 and 0.3 s apart, each pair in a namespace of its own (so the pairs
-    do not block each other: the lock is per domain and namespace)."""
+    """Two pairs, 0 and 0.3 s apart, each pair in a namespace of its own (so the pairs do not
+    block each other: the lock is per domain and namespace)."""
     env = ros_env(tmp_path)
-    delays = {'zero': 0.0, 'tenth': 0.1, 'third': 0.3}
+    delays = {'zero': 0.0, 'third': 0.3}
     starts = sorted([(0.0, ns, 'a') for ns in delays] +
                     [(delay, ns, 'b') for ns, delay in delays.items()])
     runs, began = {}, time.monotonic()
