@@ -260,3 +260,17 @@ def pytest_sessionfinish(session, exitstatus):
         sys.__stderr__.flush()
         if session.exitstatus == 0:
             session.exitstatus = 1
+
+
+
+def pytest_collection_modifyitems(config, items):
+    """The modules with the longest tests first: those with a test marked slow, then those
+    with other ROS tests, then the rest, each kept whole and in collection order (a module's
+    fixtures are made once per worker). pytest-xdist hands tests out in this order, so the
+    workers end on short tests together instead of one finishing a long one alone."""
+    rank: dict[str, int] = {}
+    for item in items:
+        mark = (0 if item.get_closest_marker('slow')
+                else 1 if item.get_closest_marker('ros') else 2)
+        rank[item.module.__name__] = min(rank.get(item.module.__name__, 2), mark)
+    items[:] = sorted(items, key=lambda item: rank[item.module.__name__])  # stable
