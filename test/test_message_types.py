@@ -13,8 +13,8 @@ from pathlib import Path
 from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, get_typestore
 
-# The types the package publishes and records (messages/topics.py) and the images of its
-# Foxglove layout: the roots of the closure the module must hold.
+# The types the package publishes and records (messages/topics.py): the roots of the
+# closure the module must hold (the types they name, e.g. a Marker's CompressedImage).
 ROOTS = ('sensor_msgs/msg/JointState', 'trajectory_msgs/msg/JointTrajectory',
          'geometry_msgs/msg/PoseArray', 'std_msgs/msg/UInt32', 'std_msgs/msg/String',
          'visualization_msgs/msg/MarkerArray', 'tf2_msgs/msg/TFMessage')
