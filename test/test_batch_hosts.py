@@ -39,9 +39,11 @@ def two_hosts():
     ends = [f'vb{tag}1', f'vb{tag}2']
     for ns in names.values():
         _ip('netns', 'add', ns)
-    _ip('link', 'add', ends[0], 'type', 'veth', 'peer', 'name', ends[1])
+    # made in the head namespace with its peer in the node one: never, not even for an
+    # instant, in the test process's own (another worker's isolation check would see it)
+    _ip('-n', names['head'], 'link', 'add', ends[0], 'type', 'veth', 'peer', 'name', ends[1],
+        'netns', names['node'])
     for n, (ns, end) in enumerate(zip(names.values(), ends), start=1):
-        _ip('link', 'set', end, 'netns', ns)
         _ip('-n', ns, 'addr', 'add', f'{SUBNET}.{n}/24', 'dev', end)
         _ip('-n', ns, 'link', 'set', end, 'up')
         _ip('-n', ns, 'link', 'set', 'lo', 'up')
