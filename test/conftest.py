@@ -262,7 +262,6 @@ def pytest_sessionfinish(session, exitstatus):
             session.exitstatus = 1
 
 
-
 def pytest_collection_modifyitems(config, items):
     """The modules with the longest tests first: those with a test marked slow, then those
     with other ROS tests, then the rest, each kept whole and in collection order (a module's
