@@ -39,11 +39,24 @@ def test_a_terminal_gets_a_bar_and_a_disabled_one_nothing():
         bar.note('cost 5')
         bar.update(2)
         bar.close()
-    shown = os.read(leader, 65536).decode()
-    os.close(leader)
+    shown = _read_all(leader)
     assert 'optimize' in shown and '\r' in shown and 'cost 5' in shown
     quiet = io.StringIO()
     off = Progress('optimize', stream=quiet, enabled=False, every=0.0)
     off.update()
     off.close()
     assert quiet.getvalue() == ''
+
+
+def _read_all(leader: int) -> str:
+    """Everything the terminal was sent: a pty hands its output over in chunks, so read until
+    the closed follower side ends it (EIO on Linux)."""
+    chunks = []
+    try:
+        while chunk := os.read(leader, 65536):
+            chunks.append(chunk)
+    except OSError:
+        pass
+    finally:
+        os.close(leader)
+    return b''.join(chunks).decode()
