@@ -66,6 +66,29 @@ def test_every_kind_of_error_has_the_same_prefix(capsys, tmp_path):
         assert err.startswith(PREFIX + message) and len(err.splitlines()) == 1, (args, err)
 
 
+def test_a_command_builds_its_own_parser_and_imports_no_other_command():
+    """Each row of COMMANDS adds that command (the help lists them all, in that order), and
+    a command's process imports its own module, not the other commands'."""
+    import subprocess
+    import sys
+
+    full = cli.build_parser()
+    commands = next(a for a in full._actions if hasattr(a, 'choices') and a.choices).choices
+    assert list(commands) == list(cli.COMMANDS)
+    for name in cli.COMMANDS:
+        alone = cli.build_parser(name)
+        assert list(next(a for a in alone._actions
+                         if hasattr(a, 'choices') and a.choices).choices) == [name]
+    probe = ('import sys; from swing_arm_ros.apps import cli; cli.build_parser("info"); '
+             'print(" ".join(m for m in sys.modules if m.startswith("swing_arm_ros.apps.")))')
+    loaded = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
+                            check=True).stdout.split()
+    assert 'swing_arm_ros.apps.bag_commands' in loaded
+    others = {f'swing_arm_ros.apps.{m}' for m in ('batch', 'bench', 'pipeline', 'report',
+                                                   'optimize', 'capture_import', 'simulate')}
+    assert not others & set(loaded), others & set(loaded)
+
+
 def test_optimize_help_prints_a_percent_sign_once(capsys):
     status, out, _ = _cli(capsys, 'optimize', '--help')
     assert status == 0

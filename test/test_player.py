@@ -8,7 +8,6 @@ records a second bag; the recomputed poses and metrics must equal the recorded o
 from __future__ import annotations
 
 import signal
-import time
 from collections import Counter
 
 import numpy as np
@@ -300,31 +299,33 @@ RATE_FACTOR = 2 ** 0.5
 @pytest.mark.xdist_group('player_chain')
 @pytest.mark.ros
 def test_rate_two_halves_the_wall_time(chain_rate_1, tmp_path):
-    """``swing-arm play --rate 2``: the 101 samples arrive in half the span they were recorded
-    over. Arrival times are taken by a subscriber that does nothing else (this process); the
-    robust slope of arrival against recorded time must be 0.5 (1.0 would be rate 1); the
-    players' own clocks (first to last message) agree with the schedule."""
+    """``swing-arm play --rate 2``: the 101 samples go out in half the span they were recorded
+    over. Each one's time is its DDS source timestamp, which the player's writer sets when it
+    sends the message (this listener's own speed, or its load, does not bend it as a time taken
+    at arrival would); the robust slope of sent against recorded time must be 0.5 (1.0 would
+    be rate 1); the players' own clocks (first to last message) agree with the schedule."""
     from std_msgs.msg import UInt32
     from trajectory_msgs.msg import JointTrajectory
 
     env = ros_env(tmp_path)
     selection = (topics.JOINT_TRAJECTORY, topics.END)
-    arrivals: list[int] = []
+    sent: list[int] = []
     with TestNode(env, 'rate_listener') as listener:
         listener.node.create_subscription(
             JointTrajectory, topics.JOINT_TRAJECTORY,
-            lambda _: arrivals.append(time.monotonic_ns()), listener.qos(1000), raw=True)
+            lambda _, info: sent.append(info['source_timestamp']), listener.qos(1000),
+            raw=True)
         ends = listener.collect(UInt32, topics.END)  # the player waits for both subscribers
         player = start('swing-arm', tmp_path, env, name='rate2_player', ros_args=(
             'play', str(SAMPLE), '--rate', '2.0', '--topics', *selection,
             '--wait-for-subscribers', '--start-delay', '0.3'))
-        listener.spin_until(lambda: len(arrivals) == 101 and ends, START_TIMEOUT,
+        listener.spin_until(lambda: len(sent) == 101 and ends, START_TIMEOUT,
                             '101 samples', player)
     assert player.popen.wait(timeout=START_TIMEOUT) == 0, player.log()
     recorded = (_log_times(SAMPLE, topics.JOINT_TRAJECTORY) - _log_times(
         SAMPLE, topics.JOINT_TRAJECTORY)[0]) * 1e-9
-    arrived = (np.array(arrivals) - arrivals[0]) * 1e-9
-    slope = theil_sen_slope(recorded, arrived)
+    went = (np.array(sent) - sent[0]) * 1e-9
+    slope = theil_sen_slope(recorded, went)
     assert 0.5 / RATE_FACTOR < slope < 0.5 * RATE_FACTOR, slope
     events = list(BagPlayback(SAMPLE, topics=selection).events())
     scheduled = (events[-1].offset_s - events[0].offset_s) / 2
@@ -334,7 +335,7 @@ def test_rate_two_halves_the_wall_time(chain_rate_1, tmp_path):
     played = list(BagPlayback(SAMPLE, topics=CHAIN_INPUTS).events())
     span = played[-1].offset_s - played[0].offset_s
     assert span / RATE_FACTOR < chain_rate_1[1].stats()['wall_seconds'] < span * RATE_FACTOR
-    print(f'recorded span {recorded[-1]:.4f} s; at 2.0x it arrived in {arrived[-1]:.4f} s '
+    print(f'recorded span {recorded[-1]:.4f} s; at 2.0x it was sent in {went[-1]:.4f} s '
           f'(robust slope {slope:.4f})')
 
 

@@ -7,6 +7,7 @@ status 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 from typing import Sequence
@@ -14,15 +15,24 @@ from typing import Sequence
 from .. import __version__
 from ..errors import SwingArmError
 from ..lifetime import die_with_parent
-from .bag_commands import add_export_parser, add_info_parser, add_play_parser, add_recover_parser
-from .batch import add_batch_parser
-from .bench import add_bench_parser
-from .capture_import import add_import_parser
-from .optimize import add_optimize_parser
-from .pipeline import add_pipeline_parser
-from .report import add_report_parser
-from .simulate import add_simulate_parser
-from .urdf_command import add_urdf_parser
+
+#: Each command, in the order the help lists them: the module (in this package) and the
+#: function that adds its parser. A command imports its own module only, not the others'
+#: (their imports cost more than many commands' work); the help imports them all.
+COMMANDS = {
+    'simulate': ('simulate', 'add_simulate_parser'),
+    'pipeline': ('pipeline', 'add_pipeline_parser'),
+    'recover': ('bag_commands', 'add_recover_parser'),
+    'report': ('report', 'add_report_parser'),
+    'bench': ('bench', 'add_bench_parser'),
+    'play': ('bag_commands', 'add_play_parser'),
+    'info': ('bag_commands', 'add_info_parser'),
+    'export': ('bag_commands', 'add_export_parser'),
+    'urdf': ('urdf_command', 'add_urdf_parser'),
+    'optimize': ('optimize', 'add_optimize_parser'),
+    'import': ('capture_import', 'add_import_parser'),
+    'batch': ('batch', 'add_batch_parser'),
+}
 
 
 #: How every error of the command begins, whichever subcommand it comes from.
@@ -38,7 +48,9 @@ class _OneLineParser(argparse.ArgumentParser):
         self.exit(2, f'{ERROR_PREFIX}{message} (see {self.prog} --help)\n')
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The command's parser: with ``command`` (one of :data:`COMMANDS`) that subcommand's
+    alone, otherwise every one."""
     parser = _OneLineParser(
         prog='swing-arm', description='Turn a recorded swing into a ROS 2 arm-state stream.')
     parser.add_argument('--version', action='version',
@@ -46,11 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     # Not required=True: argparse would then answer `swing-arm --bogus` with "required:
     # command" instead of naming --bogus (parse_arguments checks both).
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
-    for add in (add_simulate_parser, add_pipeline_parser, add_recover_parser,
-                add_report_parser, add_bench_parser, add_play_parser, add_info_parser,
-                add_export_parser, add_urdf_parser, add_optimize_parser, add_import_parser,
-                add_batch_parser):
-        add(sub)
+    for name in [command] if command in COMMANDS else COMMANDS:
+        module, function = COMMANDS[name]
+        getattr(importlib.import_module(f'.{module}', __package__), function)(sub)
     return parser
 
 
@@ -72,8 +82,9 @@ def parse_arguments(parser: argparse.ArgumentParser,
 def main(argv: Sequence[str] | None = None) -> int:
     if argv is None:  # a process of its own: started by a test or a bench, it ends with it
         die_with_parent()
-    parser = build_parser()
-    args = parse_arguments(parser, argv)
+    given = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(given[0] if given else None)
+    args = parse_arguments(parser, given)
     try:
         status = args.func(args)
         sys.stdout.flush()

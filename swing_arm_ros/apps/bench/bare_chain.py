@@ -15,11 +15,17 @@ Roles:
 
 - ``publisher`` (as trajectory_node): a timer at ``rate`` Hz publishes /swing/joint_trajectory
   and /joint_states stamped with the clock's now; /swing/knots once (latched). It waits for
-  the chain to be connected, then ``start_delay`` s, and logs ``swing started``; after
-  ``samples`` samples it publishes /swing/end and logs ``swing ended``, and stays up.
+  the chain to be connected (its /swing/joint_trajectory matched by the relay and the
+  recorder, its /joint_states by the recorder), then ``start_delay`` s, and logs ``swing
+  started``; after ``samples`` samples it publishes /swing/end and logs ``swing ended``, and
+  stays up.
 - ``relay`` (as kinematics_node): each /swing/joint_trajectory message gives one /arm/poses
   and one /arm/point_motion with its stamp, and every ``MarkerStyle.every``-th one an
-  /arm/markers (a fixed MarkerArray of the real size).
+  /arm/markers (a fixed MarkerArray of the real size). It subscribes to
+  /swing/joint_trajectory only once each of its publishers has matched the recorder's
+  subscription, so a publisher that sees the relay's subscription knows the whole chain is
+  matched (a count in the graph would not say so: the graph can show an endpoint before DDS
+  has matched it).
 - ``recorder`` (as metrics_node): subscribes to the topics metrics_node records, writes every
   message's bytes as received to a new bag (with metrics_node's writer), and for each stamp
   seen on both /swing/joint_trajectory and /arm/poses publishes /swing/metrics and writes it
@@ -61,6 +67,9 @@ from ...nodes.ros_adapter import (NodeTime, create_raw_subscription, create_topi
 
 _STAMP = struct.Struct('<iI')
 _SAMPLE_TOPICS = (topics.JOINT_TRAJECTORY, topics.JOINT_STATES)
+#: The publisher's sample topics and the subscriptions each has in the chain: the relay and
+#: the recorder; the recorder.
+_SUBSCRIBERS = {topics.JOINT_TRAJECTORY: 2, topics.JOINT_STATES: 1}
 #: At most this many stamps wait for their other half in the recorder (as StampJoin).
 _PENDING_CAPACITY = 1000
 
@@ -128,10 +137,8 @@ class BarePublisher:
         self.published[topic] += 1
 
     def _ready(self) -> bool:
-        node = self.node
-        own = all(self.publishers[t].get_subscription_count() > 0 for t in _SAMPLE_TOPICS)
-        return own and all(node.count_subscribers(t) > 0 and node.count_publishers(t) > 0
-                           for t in (topics.POSES, topics.POINT_MOTION))
+        return all(self.publishers[t].get_subscription_count() >= count
+                   for t, count in _SUBSCRIBERS.items())
 
     def _maybe_start(self) -> None:
         if not self._ready():
@@ -200,11 +207,20 @@ class BareRelay:
                            for t in (topics.POSES, topics.POINT_MOTION, topics.MARKERS)}
         self.published = {t: 0 for t in self.publishers}
         self.received = {topics.JOINT_TRAJECTORY: 0}
+        self._subscription = None
+        self._waiter = node.create_timer(0.02, self._maybe_subscribe)
+
+    def _maybe_subscribe(self) -> None:
+        """Subscribe to the samples once the recorder has matched every topic we publish."""
+        if not all(p.get_subscription_count() > 0 for p in self.publishers.values()):
+            return
+        self._waiter.cancel()
+        self.node.destroy_timer(self._waiter)
         if self.style == 'typed':
-            self._subscription = _typed_subscription(node, topics.JOINT_TRAJECTORY,
+            self._subscription = _typed_subscription(self.node, topics.JOINT_TRAJECTORY,
                                                      self._on_typed)
         else:
-            self._subscription = create_raw_subscription(node, topics.JOINT_TRAJECTORY,
+            self._subscription = create_raw_subscription(self.node, topics.JOINT_TRAJECTORY,
                                                          self._on_raw)
 
     def _on_typed(self, message) -> None:
