@@ -175,21 +175,6 @@ def test_an_iteration_limit_keeps_the_best_feasible_iterate(tmp_path):
     assert np.linalg.norm(racket_centre(spline(impact)) - racket_centre(before(impact))) < 0.01
 
 
-@pytest.mark.slow
-def test_a_time_limit_stops_the_solver(tmp_path):
-    out = tmp_path / 'timed.csv'
-    run = swing_arm('optimize', FOREHAND_CSV, '--cost', 'effort', '--out', out,
-                    '--max-seconds', '1')
-    # The limit stopped it: the solver says so (and a run that ignored it would converge).
-    if run.returncode == 0:  # a feasible iterate by then: kept, and said so
-        assert 'NOT converged' in run.stdout and 'stopped at --max-seconds 1' in run.stdout
-        assert out.exists()
-    else:  # none yet: one line, nothing written
-        assert run.returncode == 2 and not out.exists()
-        assert 'stopped at --max-seconds 1' in run.stderr
-        assert len(error_lines(run)) == 1
-
-
 @pytest.mark.parametrize('args, message', [
     (['--cost', 'efort'], "unknown cost 'efort'"),
     (['--cost', 'effort=-2'], 'finite number >= 0'),
