@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import signal
 import subprocess
+import sys
 import time
 
 import numpy as np
@@ -100,6 +101,61 @@ def _pose_array(stamp_ns):
 
 #: How many times the SIGTERM test signals a busy recorder (each: one process, about 2 s).
 SIGTERM_POINTS = 4
+
+
+#: A node process (ros_adapter.run) whose rclpy signal handlers are taken away once it is up:
+#: what is left to stop it is the node's own stop request. Its timer wakes the executor's
+#: wait, as a message or a timer would in a node; it prints once it spins.
+_BARE_HANDLER_NODE = """
+import sys
+from rclpy.node import Node
+from rclpy.signals import uninstall_signal_handlers
+from swing_arm_ros.nodes.ros_adapter import declare_executor, run
+
+
+class Ticking:
+    def __init__(self):
+        uninstall_signal_handlers()
+        self.node = Node('ticking')
+        declare_executor(self.node)
+        self.ticks = 0
+        self.node.create_timer(0.05, self.tick)
+
+    def tick(self):
+        self.ticks += 1
+        if self.ticks == 1:
+            print('spinning', self.node.get_parameter('executor').value, flush=True)
+
+    def finish(self):
+        print('finished', flush=True)
+
+
+sys.exit(run(lambda: [Ticking()], sys.argv, own_arguments=True))
+"""
+
+
+@pytest.mark.parametrize('executor', ['single', 'events'])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_the_spin_even_when_rclpy_never_shuts_the_context_down(
+        tmp_path, sig, executor):
+    """rclpy's handler wakes the executor and shuts the context down from another thread;
+    an executor that woke before that shutdown would wait again, for ever if nothing comes.
+    The node's own handler ends the spin by itself: with rclpy's handlers gone, SIGINT and
+    SIGTERM still end a spinning node, exit 0, its finish() run."""
+    env = ros_env(tmp_path)
+    node = subprocess.Popen([sys.executable, '-c', _BARE_HANDLER_NODE, '--ros-args', '-p',
+                             f'executor:={executor}'], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        assert node.stdout.readline() == f'spinning {executor}\n', node.stderr.read()
+        node.send_signal(sig)
+        out, err = node.communicate(timeout=20.0)
+    finally:
+        if node.poll() is None:
+            node.kill()
+            node.wait()
+    assert node.returncode == 0, err
+    assert out == 'finished\n', (out, err)
 
 
 @pytest.mark.xdist_group('timing')
