@@ -195,6 +195,6 @@ def test_nodes_never_import_scipy(name):
 
 
 def test_the_scipy_walk_finds_scipy_where_it_is():
-    assert _scipy_importers('swing_arm_ros.apps.cli')[-1].startswith('scipy')
+    assert _scipy_importers('swing_arm_ros.apps.optimize')[-1].startswith('scipy')  # 3 steps
     assert _scipy_importers('swing_arm_ros.model.swing.spline_basis') == [
         'swing_arm_ros.model.swing.spline_basis', 'scipy.interpolate']
