@@ -98,7 +98,7 @@ def spin_nodes(nodes: Sequence[Node], *, until: Any = None,
     except ExternalShutdownException:
         raise
     except Exception:  # noqa: BLE001 - rclpy raises RCLError or InvalidHandle here
-        if context.ok() and not STOP.requested:
+        if context.ok():
             raise
         # A signal shut the context down: rclpy does that from its own thread, so when it
         # lands between two waits or inside a callback, this thread meets a dead context
