@@ -163,11 +163,13 @@ def test_same_input_same_output_bit_for_bit(tmp_path):
 
 @pytest.mark.slow
 def test_an_iteration_limit_keeps_the_best_feasible_iterate(tmp_path):
+    """100 iterations: far short of convergence (the least-effort run takes 1158 here) and
+    past the first iterate that meets the constraints (between the 40th and the 50th)."""
     out = tmp_path / 'limited.csv'
     run = swing_arm('optimize', FOREHAND_CSV, '--cost', 'effort', '--out', out,
-                    '--max-iterations', '300')
+                    '--max-iterations', '100')
     assert run.returncode == 0, run.stderr
-    assert 'NOT converged' in run.stdout and 'stopped after 300 iterations' in run.stdout
+    assert 'NOT converged' in run.stdout and 'stopped after 100 iterations' in run.stdout
     times, angles, _ = read_swing(out)
     spline = CubicSpline(times, np.deg2rad(angles), bc_type='not-a-knot')
     before = _recorded_spline()
