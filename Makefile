@@ -77,11 +77,12 @@ test-fast: $(STAMP)
 
 # Subprocesses measure themselves: a .pth file in the venv starts coverage in every Python
 # process when COVERAGE_PROCESS_START is set (and costs nothing when it is not).
+# The report comes even when a test failed; the target then fails with pytest's status (or
+# with coverage's, below .coveragerc's fail_under).
 COVERAGE_DIR = $(CURDIR)/.coverage_data
 coverage: $(STAMP) browser
 	$(BIN)/python -c "import site, pathlib; pathlib.Path(site.getsitepackages()[0], 'swing_arm_coverage.pth').write_text(\"import os; os.environ.get('COVERAGE_PROCESS_START') and __import__('coverage').process_startup()\\n\")"
 	rm -rf $(COVERAGE_DIR) && mkdir -p $(COVERAGE_DIR)
-	# The report comes even when a test failed; the target then fails with pytest's status.
 	COVERAGE_PROCESS_START=$(CURDIR)/.coveragerc SWING_ARM_COVERAGE_DIR=$(COVERAGE_DIR) \
 		test/isolated.sh $(BIN)/python -m coverage run --rcfile=.coveragerc -m pytest $(PYTEST_OPTIONS) $(PYTEST_ARGS); \
 	status=$$?; \
