@@ -10,13 +10,18 @@ from __future__ import annotations
 import atexit
 import gc
 import signal
+import time
 from typing import Any, Callable, Sequence
 
 from rclpy.executors import (ConditionReachedException, Executor, ExternalShutdownException,
                              ShutdownException, SingleThreadedExecutor)
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions, get_current_signal_handlers_options
 
 from ..defaults import DEFAULT_EXECUTOR
+
+#: At most this long, after a signal ended the spin, for rclpy to shut the context down.
+RCLPY_SHUTDOWN_WAIT = 5.0
 
 # rclpy 7.1's Executor.__del__ reads self._sigint_gc, which __init__ sets only after creating
 # its guard conditions; when a signal has just shut the context down those fail, and the
@@ -39,12 +44,26 @@ class StopRequest:
 
     def __init__(self) -> None:
         self.requested = False
+        #: rclpy's handlers saw the signal too: its shutdown of the context is coming.
+        self.rclpy_shuts_down = False
         self.executor: Any = None
 
     def __call__(self, signum: int, frame: Any) -> None:
         self.requested = True
+        self.rclpy_shuts_down = self.rclpy_shuts_down or (
+            get_current_signal_handlers_options() != SignalHandlerOptions.NO)
         if self.executor is not None:
             self.executor.wake()  # the spin's wait returns and sees the request
+
+    def wait_for_rclpy(self, context: Any, timeout: float = RCLPY_SHUTDOWN_WAIT) -> None:
+        """Once the spin ended on a request: until rclpy's own shutdown of the context (from
+        its thread) is done, so that it never runs beside the executor's or the nodes'
+        destruction (a node destroyed meanwhile was seen to hang in destroy_node)."""
+        deadline = time.monotonic() + timeout
+        while self.requested and self.rclpy_shuts_down and context.ok():
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.005)
 
 
 STOP = StopRequest()
@@ -107,6 +126,7 @@ def spin_nodes(nodes: Sequence[Node], *, until: Any = None,
         # shutdown the user asked for.
     finally:
         STOP.executor = None
+        STOP.wait_for_rclpy(context)
         executor.shutdown()
         # A suspended callback generator in a reference cycle would keep its entities "in
         # use" and make destroy_node() wait forever; collecting the cycle closes it.
