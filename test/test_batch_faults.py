@@ -55,7 +55,8 @@ def _finished(log) -> int:
 
 
 def _workers(proc) -> list[psutil.Process]:
-    """The LocalCluster's worker processes (multiprocessing spawns, not its tracker)."""
+    """The LocalCluster's worker processes: the children of its fork server (or, where
+    workers are spawned, the spawned interpreters), not the server or the tracker."""
     try:
         children = psutil.Process(proc.pid).children(recursive=True)
     except psutil.NoSuchProcess:
@@ -63,7 +64,11 @@ def _workers(proc) -> list[psutil.Process]:
     out = []
     for child in children:
         try:
-            if 'spawn_main' in ' '.join(child.cmdline()):
+            command = ' '.join(child.cmdline())
+            parent = child.parent()
+            if 'spawn_main' in command or (
+                    parent is not None and parent.pid != proc.pid
+                    and 'multiprocessing.forkserver' in ' '.join(parent.cmdline())):
                 out.append(child)
         except psutil.NoSuchProcess:
             pass

@@ -35,6 +35,11 @@ TRANSFERS = ('auto', 'paths', 'bytes')
 TRIALS_DIR = 'trials'
 #: Seconds to wait for a worker of an existing scheduler.
 WORKER_TIMEOUT = 60.0
+#: What the LocalCluster's fork server imports once, so that every worker (and the one a
+#: nanny starts in place of a dead worker) begins with Dask and the trial code loaded.
+FORKSERVER_PRELOAD = ('distributed', 'swing_arm_ros.apps.batch.tasks',
+                      'swing_arm_ros.apps.simulate', 'swing_arm_ros.apps.report',
+                      'swing_arm_ros.apps.optimize')
 
 
 @dataclass
@@ -104,7 +109,7 @@ def dask_client(scheduler: str | None, workers: int | None,
     each), or a client of the scheduler at ``scheduler``. The LocalCluster's workers end with
     it, and with this process if it is killed (each worker exits when the pipe from its
     nanny closes)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler:
         _reachable(scheduler)
@@ -128,6 +133,14 @@ def dask_client(scheduler: str | None, workers: int | None,
         return
     count = workers or os.cpu_count() or 1
     dashboard = dashboard_available()
+    with _forked_workers():
+        yield from _local_cluster(count, dashboard, log)
+
+
+def _local_cluster(count: int, dashboard: bool, log: Callable[[str], None]
+                   ) -> Iterator[tuple[Any, bool]]:
+    from distributed import Client, LocalCluster
+
     cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
                            host='127.0.0.1', scheduler_port=0,
                            # the scheduler's HTTP server (health, metrics; the dashboard
@@ -147,6 +160,29 @@ def dask_client(scheduler: str | None, workers: int | None,
             client.close()
     finally:
         cluster.close()
+
+
+@contextlib.contextmanager
+def _forked_workers() -> Iterator[None]:
+    """The LocalCluster's workers forked from a fork server that has imported
+    :data:`FORKSERVER_PRELOAD` (where the platform has one: Linux, macOS), instead of Dask's
+    default of a fresh interpreter per worker that imports all of it again: on 2 cores a
+    worker is then ready in a fraction of the CPU. A Dask configuration that names another
+    method than the default ``spawn`` (``distributed.worker.multiprocessing-method``) is kept.
+    The fork server starts with the nanny's environment (Dask's one BLAS thread per worker
+    among it) and ends with this process."""
+    import multiprocessing
+
+    import dask
+    from distributed.utils import get_mp_context
+
+    if (dask.config.get('distributed.worker.multiprocessing-method') != 'spawn'
+            or 'forkserver' not in multiprocessing.get_all_start_methods()):
+        yield
+        return
+    with dask.config.set({'distributed.worker.multiprocessing-method': 'forkserver'}):
+        get_mp_context().set_forkserver_preload(list(FORKSERVER_PRELOAD))
+        yield
 
 
 def _reachable(address: str) -> None:
