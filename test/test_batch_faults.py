@@ -140,10 +140,15 @@ def test_a_killed_batch_leaves_no_worker(tmp_path):
     _wait(lambda: len(_workers(proc)) == 2 and 'local cluster' in log.read_text(),
           'two workers', proc, log)
     workers = _workers(proc)
+    # forked from the fork server (docs/batch.md), which is the batch's child
+    assert all('multiprocessing.forkserver' in ' '.join(w.parent().cmdline())
+               for w in workers)
+    descendants = psutil.Process(proc.pid).children(recursive=True)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(TIMEOUT)
-    _wait(lambda: not any(w.is_running() and w.status() != psutil.STATUS_ZOMBIE
-                          for w in workers), 'end of the workers', timeout=60)
+    # the workers, the fork server and multiprocessing's resource tracker all end
+    _wait(lambda: not any(p.is_running() and p.status() != psutil.STATUS_ZOMBIE
+                          for p in descendants), 'end of the workers', timeout=60)
 
 
 @pytest.mark.slow

@@ -167,8 +167,8 @@ def _forked_workers() -> Iterator[None]:
     """The LocalCluster's workers forked from a fork server that has imported
     :data:`FORKSERVER_PRELOAD` (where the platform has one: Linux, macOS), instead of Dask's
     default of a fresh interpreter per worker that imports all of it again: on 2 cores a
-    worker is then ready in a fraction of the CPU. A Dask configuration that names another
-    method than the default ``spawn`` (``distributed.worker.multiprocessing-method``) is kept.
+    worker is then ready in a fraction of the CPU. A Dask configuration of another method than
+    its default ``spawn`` (``distributed.worker.multiprocessing-method: fork``) is kept.
     The fork server starts with the nanny's environment (Dask's one BLAS thread per worker
     among it) and ends with this process."""
     import multiprocessing
