@@ -351,6 +351,11 @@ def test_play_command_loop_start_offset_remap_and_latched_qos(tmp_path, graph_of
     # into the bag as far as its 51st sample: the loops then play about half the samples
     logged = sorted(t for t, _ in read_messages(SAMPLE)[topics.JOINT_TRAJECTORY])
     offset = round((logged[50] - BagPlayback(SAMPLE).start_ns) * 1e-9, 3)
+    # the stamps of the samples logged from the offset on: what every loop plays
+    start_ns = BagPlayback(SAMPLE).start_ns + int(offset * 1e9)
+    after = {cdr.stamp_ns(m) for t, m in read_messages(SAMPLE)[topics.JOINT_TRAJECTORY]
+             if t >= start_ns}
+    assert 0 < len(after) < 101
     player = start('swing-arm', tmp_path, env, name='play_loop', ros_args=(
         'play', str(SAMPLE), '--loop', '--rate', '4.0', '--start-offset', str(offset),
         '--topics', topics.KNOTS, topics.END, topics.JOINT_TRAJECTORY, '/not/in/the/bag',
@@ -358,8 +363,16 @@ def test_play_command_loop_start_offset_remap_and_latched_qos(tmp_path, graph_of
     with TestNode(env, 'play_listener') as listener:
         ends = listener.collect(UInt32, '/replay/end')
         samples = listener.collect(JointTrajectory, topics.JOINT_TRAJECTORY)
-        listener.spin_until(lambda: len(ends) >= 3, START_TIMEOUT, 'three loops of /replay/end',
-                            player)
+
+        def two_whole_loops() -> bool:
+            heard = Counter(cdr_stamp(m) for m in samples)
+            return len(ends) >= 3 and all(heard[stamp] >= 2 for stamp in after)
+
+        # Each topic's subscription matches the player's publisher on its own, so /replay/end
+        # can be heard loops before the first sample is (a loop of 50 samples at rate 4
+        # lasts under 50 ms): the wait is for what is asserted below.
+        listener.spin_until(two_whole_loops, START_TIMEOUT,
+                            'three loops of /replay/end and two whole loops of samples', player)
         assert {m.data for m in ends} == {101}
         knots = listener.collect(JointTrajectory, topics.KNOTS, latched=True)  # a late joiner
         listener.spin_until(lambda: knots, 30, 'the latched knots', player)
@@ -382,14 +395,9 @@ def test_play_command_loop_start_offset_remap_and_latched_qos(tmp_path, graph_of
     assert stats['loops'] >= 3 and not stats['finished']
     assert stats['remapped'] == {topics.END: '/replay/end'}
     assert f'{SAMPLE}: has no /not/in/the/bag; playing the other topics' in player.log()
-    # Every loop played exactly the samples logged from the offset on (their stamps).
-    start_ns = BagPlayback(SAMPLE).start_ns + int(offset * 1e9)
-    after = {cdr.stamp_ns(m) for t, m in read_messages(SAMPLE)[topics.JOINT_TRAJECTORY]
-             if t >= start_ns}
-    assert 0 < len(after) < 101
-    got = Counter(cdr_stamp(m) for m in samples)
-    assert set(got) == after
-    assert min(got.values()) >= 2  # at least two whole loops came through
+    # Every loop played exactly the samples logged from the offset on (their stamps): two
+    # whole loops of them came through (the wait above), and no sample from before it.
+    assert {cdr_stamp(m) for m in samples} == after
 
 
 @pytest.mark.ros
