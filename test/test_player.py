@@ -349,12 +349,12 @@ def test_play_command_loop_start_offset_remap_and_latched_qos(tmp_path, graph_of
 
     env = ros_env(tmp_path)
     # into the bag as far as its 51st sample: the loops then play about half the samples
-    logged = sorted(t for t, _ in read_messages(SAMPLE)[topics.JOINT_TRAJECTORY])
-    offset = round((logged[50] - BagPlayback(SAMPLE).start_ns) * 1e-9, 3)
+    recorded = read_messages(SAMPLE)[topics.JOINT_TRAJECTORY]
+    bag_start = BagPlayback(SAMPLE).start_ns
+    offset = round((sorted(t for t, _ in recorded)[50] - bag_start) * 1e-9, 3)
     # the stamps of the samples logged from the offset on: what every loop plays
-    start_ns = BagPlayback(SAMPLE).start_ns + int(offset * 1e9)
-    after = {cdr.stamp_ns(m) for t, m in read_messages(SAMPLE)[topics.JOINT_TRAJECTORY]
-             if t >= start_ns}
+    start_ns = bag_start + int(offset * 1e9)
+    after = {cdr.stamp_ns(m) for t, m in recorded if t >= start_ns}
     assert 0 < len(after) < 101
     player = start('swing-arm', tmp_path, env, name='play_loop', ros_args=(
         'play', str(SAMPLE), '--loop', '--rate', '4.0', '--start-offset', str(offset),

@@ -109,7 +109,7 @@ def dask_client(scheduler: str | None, workers: int | None,
     each), or a client of the scheduler at ``scheduler``. The LocalCluster's workers end with
     it, and with this process if it is killed (each worker exits when the pipe from its
     nanny closes)."""
-    from distributed import Client
+    from distributed import Client, LocalCluster
 
     if scheduler:
         _reachable(scheduler)
@@ -134,32 +134,25 @@ def dask_client(scheduler: str | None, workers: int | None,
     count = workers or os.cpu_count() or 1
     dashboard = dashboard_available()
     with _forked_workers():
-        yield from _local_cluster(count, dashboard, log)
-
-
-def _local_cluster(count: int, dashboard: bool, log: Callable[[str], None]
-                   ) -> Iterator[tuple[Any, bool]]:
-    from distributed import Client, LocalCluster
-
-    cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                           host='127.0.0.1', scheduler_port=0,
-                           # the scheduler's HTTP server (health, metrics; the dashboard
-                           # with bokeh) on a free port of the loopback interface
-                           dashboard_address='127.0.0.1:0',
-                           scheduler_kwargs={'dashboard': dashboard},
-                           silence_logs=logging.ERROR)
-    try:
-        client = Client(cluster)
+        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
+                               host='127.0.0.1', scheduler_port=0,
+                               # the scheduler's HTTP server (health, metrics; the dashboard
+                               # with bokeh) on a free port of the loopback interface
+                               dashboard_address='127.0.0.1:0',
+                               scheduler_kwargs={'dashboard': dashboard},
+                               silence_logs=logging.ERROR)
         try:
-            where = (f'dashboard {cluster.dashboard_link}' if dashboard else
-                     "no dashboard (Dask's dashboard needs bokeh: pip install 'bokeh>=3.1')")
-            log(f'local cluster: {count} worker processes at {cluster.scheduler_address}; '
-                f'{where}')
-            yield client, True
+            client = Client(cluster)
+            try:
+                where = (f'dashboard {cluster.dashboard_link}' if dashboard else
+                         "no dashboard (Dask's dashboard needs bokeh: pip install 'bokeh>=3.1')")
+                log(f'local cluster: {count} worker processes at {cluster.scheduler_address}; '
+                    f'{where}')
+                yield client, True
+            finally:
+                client.close()
         finally:
-            client.close()
-    finally:
-        cluster.close()
+            cluster.close()
 
 
 @contextlib.contextmanager
